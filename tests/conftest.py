@@ -16,7 +16,11 @@ def smooth_panorama(h: int, w: int, *, dtype: torch.dtype = torch.float32) -> to
     """A 1×3×h×w image that is a smooth function of direction, hence continuous across seam and poles."""
     d = erp_directions(h, w, dtype=torch.float64)
     x, y, z = d.unbind(-1)
-    channels = [0.5 + 0.4 * torch.sin(3 * x + 1), 0.5 + 0.4 * torch.cos(6 * y * z), 0.5 + 0.3 * z + 0.1 * x * y]
+    channels = [
+        0.5 + 0.4 * torch.sin(3 * x + 1),
+        0.5 + 0.4 * torch.cos(6 * y * z),
+        0.5 + 0.3 * z + 0.1 * x * y,
+    ]
     return torch.stack(channels)[None].to(dtype)
 
 

@@ -21,9 +21,7 @@ def _device(device: torch.device | str | None) -> torch.device:
     return torch.device("cpu") if device is None else torch.device(device)
 
 
-def _row_directions(
-    h: int, w: int, row0: int, row1: int, device: torch.device, dtype: torch.dtype
-) -> Tensor:
+def _row_directions(h: int, w: int, row0: int, row1: int, device: torch.device, dtype: torch.dtype) -> Tensor:
     """Directions of rows [row0, row1) of an h×w ERP, ``(row1−row0)×w×3`` (computed in float64)."""
     i = torch.arange(row0, row1, device=device, dtype=torch.float64)
     j = torch.arange(w, device=device, dtype=torch.float64)

@@ -1,0 +1,81 @@
+"""Reading panoramas from disk with errors that name the file and the problem."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff", ".webp", ".exr", ".hdr", ".pfm")
+# Real equirectangular files are often a pixel or two off 2:1.
+ASPECT_TOLERANCE = 0.01
+MIN_HEIGHT = 8
+
+
+class PanoramaError(ValueError):
+    """A file that cannot be used as an ERP panorama; the message names the file and the problem."""
+
+
+def read_rgb(path: str | Path) -> np.ndarray:
+    """Decode any image file into uint8 H×W×3 RGB: grayscale, RGBA, 16-bit and float images are converted."""
+    path = Path(path)
+    if not path.is_file():
+        raise PanoramaError(f"{path}: no such file")
+    if path.stat().st_size == 0:
+        raise PanoramaError(f"{path}: empty file")
+    data = np.fromfile(str(path), dtype=np.uint8)  # also reads paths cv2.imread cannot (non-ASCII)
+    image = cv2.imdecode(data, cv2.IMREAD_UNCHANGED | cv2.IMREAD_IGNORE_ORIENTATION)
+    if image is None:
+        raise PanoramaError(f"{path}: unreadable or corrupt image")
+    if image.dtype == np.uint16:
+        image = (image.astype(np.float32) / 257.0 + 0.5).astype(np.uint8)
+    elif image.dtype in (np.float32, np.float64):
+        image = (np.clip(image, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
+    elif image.dtype != np.uint8:
+        raise PanoramaError(f"{path}: unsupported pixel type {image.dtype}")
+    if image.ndim == 2:
+        return cv2.cvtColor(image, cv2.COLOR_GRAY2RGB)
+    if image.shape[2] == 4:  # BGRA (CMYK JPEGs are already converted to BGR by the decoder)
+        return cv2.cvtColor(image, cv2.COLOR_BGRA2RGB)
+    if image.shape[2] == 3:
+        return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+    if image.shape[2] == 1:
+        return cv2.cvtColor(image[..., 0], cv2.COLOR_GRAY2RGB)
+    raise PanoramaError(f"{path}: unsupported channel count {image.shape[2]}")
+
+
+def check_panorama_shape(path: str | Path, height: int, width: int) -> None:
+    """Raise :class:`PanoramaError` unless an h×w image is a usable 2:1 ERP panorama."""
+    if height < MIN_HEIGHT:
+        raise PanoramaError(f"{path}: image is {width}×{height}, too small (at least {2 * MIN_HEIGHT}×{MIN_HEIGHT})")
+    if abs(width - 2 * height) > ASPECT_TOLERANCE * width:
+        raise PanoramaError(f"{path}: image is {width}×{height}, not a 2:1 equirectangular panorama")
+
+
+def resize_panorama(image: np.ndarray, height: int) -> np.ndarray:
+    """Resize an RGB panorama (H×W×3) to height × 2·height (area averaging when shrinking)."""
+    if image.shape[0] == height and image.shape[1] == 2 * height:
+        return image
+    shrink = image.shape[0] > height
+    return cv2.resize(image, (2 * height, height), interpolation=cv2.INTER_AREA if shrink else cv2.INTER_LINEAR)
+
+
+def load_panorama(path: str | Path, height: int | None = None) -> np.ndarray:
+    """Read an ERP panorama as uint8 H×2H×3 RGB, optionally resized to ``height``."""
+    image = read_rgb(path)
+    check_panorama_shape(path, image.shape[0], image.shape[1])
+    return resize_panorama(image, height) if height is not None else image
+
+
+def find_images(root: str | Path) -> list[Path]:
+    """All image files under ``root`` (recursively), sorted; raises if ``root`` holds none."""
+    root = Path(root).expanduser()
+    if not root.exists():
+        raise FileNotFoundError(f"{root}: no such directory")
+    if root.is_file():
+        return [root]
+    files = sorted(p for p in root.rglob("*") if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file())
+    if not files:
+        raise FileNotFoundError(f"{root}: no images ({', '.join(IMAGE_SUFFIXES)}) found")
+    return files
