@@ -13,7 +13,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from upright.geometry.sphere import _sample, erp_directions
+from upright.geometry.sphere import _grid, _grid_sample_wrapped, erp_directions
 
 FACES = ("F", "R", "B", "L", "U", "D")
 
@@ -46,12 +46,20 @@ def cube_face_directions(
     return _face_directions(int(face), torch.device(device or "cpu"), dtype)
 
 
+@functools.lru_cache(maxsize=16)
+def _face_grid(h: int, w: int, face: int, device: torch.device, dtype: torch.dtype) -> Tensor:
+    """grid (1×F×6F×2) into an h×w ERP of the face strip (faces side by side)."""
+    d = _face_directions(face, device, torch.float64)  # 6×F×F×3
+    strip = d.permute(3, 1, 0, 2).reshape(1, 3, face * 6 * face)  # channel-first, F rows of 6F columns
+    return _grid(strip, (face, 6 * face), h, w).to(dtype)
+
+
 def erp_to_cube(erp: Tensor, face: int) -> Tensor:
-    """Cubemap of an ERP image: B×C×H×W → B×6×C×face×face (one batched grid for all faces)."""
-    b, c, _, _ = erp.shape
-    d = cube_face_directions(face, device=erp.device, dtype=erp.dtype)  # 6×F×F×3
-    strip = d.permute(1, 0, 2, 3).reshape(1, face, 6 * face, 3)  # faces side by side
-    out = _sample(erp, strip)  # B×C×F×6F
+    """Cubemap of an ERP image: B×C×H×W → B×6×C×face×face (one cached batched grid for all faces)."""
+    if face < 2:
+        raise ValueError(f"cube face width must be at least 2, got {face}")
+    b, c, h, w = erp.shape
+    out = _grid_sample_wrapped(erp, _face_grid(h, w, int(face), erp.device, erp.dtype))  # B×C×F×6F
     return out.reshape(b, c, face, 6, face).permute(0, 3, 1, 2, 4).contiguous()
 
 

@@ -37,6 +37,11 @@ def _cached_directions(h: int, w: int, device: torch.device, dtype: torch.dtype)
     return _row_directions(h, w, 0, h, device, dtype)
 
 
+@functools.lru_cache(maxsize=32)
+def _cached_directions_cf(h: int, w: int, device: torch.device, dtype: torch.dtype) -> Tensor:
+    return _cached_directions(h, w, device, dtype).permute(2, 0, 1).reshape(3, h * w).contiguous()
+
+
 def erp_directions(
     h: int, w: int, *, device: torch.device | str | None = None, dtype: torch.dtype = torch.float32
 ) -> Tensor:
@@ -49,37 +54,55 @@ def erp_directions(
     return _cached_directions(int(h), int(w), _device(device), dtype)
 
 
+def _lon_lat(x: Tensor, y: Tensor, z: Tensor) -> tuple[Tensor, Tensor]:
+    if x.requires_grad or y.requires_grad or z.requires_grad:
+        # atan2(0, 0) and hypot(0, 0) have no gradient; nudge exact pole directions off the axis.
+        x = torch.where(x * x + y * y > _EPS, x, torch.full_like(x, math.sqrt(_EPS)))
+    return torch.atan2(y, x), torch.atan2(z, torch.hypot(x, y))
+
+
 def directions_to_pixels(dirs: Tensor, h: int, w: int) -> tuple[Tensor, Tensor]:
     """Fractional 0-based pixel coordinates (row i, column j) of directions ``...×3`` in an h×w ERP.
 
     Inverse of :func:`erp_directions`: pixel centres map to integers. j lies in [−0.5, w − 0.5] (wrapping),
     i in [−0.5, h − 0.5]. Any non-zero norm is accepted; the poles are handled without NaN gradients.
     """
-    x, y, z = dirs.unbind(-1)
-    rho2 = x * x + y * y
-    # atan2(0, 0) and sqrt(0) have no gradient; nudge exact pole directions off the axis.
-    x = torch.where(rho2 > _EPS, x, torch.full_like(x, math.sqrt(_EPS)))
-    rho = torch.sqrt(x * x + y * y)
-    lon = torch.atan2(y, x)
-    lat = torch.atan2(z, rho)
+    lon, lat = _lon_lat(*dirs.unbind(-1))
     j = (lon + math.pi) / (2 * math.pi) * w - 0.5
     i = (math.pi / 2 - lat) / math.pi * h - 0.5
     return i, j
 
 
-def _sample(erp: Tensor, dirs: Tensor) -> Tensor:
-    """Bilinear samples of ``erp`` (B×C×H×W) at directions ``dirs`` (B×h×w×3 or 1×h×w×3) → B×C×h×w."""
-    b, _, h, w = erp.shape
+def _grid(dirs: Tensor, out_shape: tuple[int, int], h: int, w: int) -> Tensor:
+    """grid_sample grid (B×h′×w′×2) into the column-padded h×w ERP for directions ``dirs`` (B×3×N,
+    channel-first so that x, y, z are contiguous; N = h′·w′)."""
     if h < 2:
-        raise ValueError(f"sampling needs an ERP at least 2 pixels high, got shape {tuple(erp.shape)}")
-    i, j = directions_to_pixels(dirs, h, w)
-    # One wrapped column on each side makes bilinear interpolation continuous across the ±180° seam;
-    # `border` padding then clamps latitude at the poles instead of wrapping it.
+        raise ValueError(f"sampling needs an ERP at least 2 pixels high, got height {h}")
+    lon, lat = _lon_lat(dirs[:, 0], dirs[:, 1], dirs[:, 2])
+    # With align_corners=True, padded column j + 1 sits at gx = (j + 1)/(W + 1)·2 − 1, row i at i/(H − 1)·2 − 1.
+    # Substituting j = (lon + π)/2π·W − 0.5 and i = (π/2 − lat)/π·H − 0.5, the offsets cancel:
+    gx = lon * (w / (math.pi * (w + 1)))
+    gy = lat * (-2 * h / (math.pi * (h - 1)))
+    if gx.dtype in (torch.float32, torch.float64):
+        grid = torch.view_as_real(torch.complex(gx, gy))  # interleaves ~10× faster than torch.stack on CPU
+    else:
+        grid = torch.stack([gx, gy], dim=-1)
+    return grid.view(dirs.shape[0], *out_shape, 2)
+
+
+def _grid_sample_wrapped(erp: Tensor, grid: Tensor) -> Tensor:
+    """Bilinear ``grid_sample`` of an ERP whose longitude wraps and whose latitude clamps."""
+    if grid.shape[0] != erp.shape[0]:
+        grid = grid.expand(erp.shape[0], *grid.shape[1:])
+    # One wrapped column on each side makes interpolation continuous across the ±180° seam; `border`
+    # padding then clamps latitude at the poles instead of wrapping it.
     padded = torch.cat([erp[..., -1:], erp, erp[..., :1]], dim=-1)  # B×C×H×(W+2)
-    grid = torch.stack([(j + 1.0) / (w + 1) * 2 - 1, i / (h - 1) * 2 - 1], dim=-1)
-    if grid.shape[0] != b:
-        grid = grid.expand(b, *grid.shape[1:])
     return F.grid_sample(padded, grid, mode="bilinear", padding_mode="border", align_corners=True)
+
+
+def _sample(erp: Tensor, dirs: Tensor, out_shape: tuple[int, int]) -> Tensor:
+    """Samples of ``erp`` (B×C×H×W) at directions ``dirs`` (B×3×N or 1×3×N) → B×C×h′×w′."""
+    return _grid_sample_wrapped(erp, _grid(dirs, out_shape, erp.shape[2], erp.shape[3]))
 
 
 def sample_directions(erp: Tensor, dirs: Tensor) -> Tensor:
@@ -94,7 +117,8 @@ def sample_directions(erp: Tensor, dirs: Tensor) -> Tensor:
         raise ValueError(
             f"sample_directions: dirs must be B×3×h×w with B in (1, {erp.shape[0]}), got {tuple(dirs.shape)}"
         )
-    return _sample(erp, dirs.movedim(1, -1).to(erp.dtype))
+    b, _, h, w = dirs.shape
+    return _sample(erp, dirs.to(erp.dtype).reshape(b, 3, h * w), (h, w))
 
 
 def _rotations_for(images: Tensor, pitch: Angle, roll: Angle) -> Tensor:
@@ -116,9 +140,8 @@ def tilt(upright: Tensor, pitch: Angle, roll: Angle) -> Tensor:
     """
     b, _, h, w = upright.shape
     rotation = _rotations_for(upright, pitch, roll)  # B×3×3
-    d = erp_directions(h, w, device=upright.device, dtype=upright.dtype)  # H×W×3
-    source = (d.reshape(1, -1, 3) @ rotation).reshape(rotation.shape[0], h, w, 3)  # Rᵀ·d, row-vector form
-    return _sample(upright, source)
+    d = _cached_directions_cf(h, w, upright.device, upright.dtype)  # 3×HW
+    return _sample(upright, rotation.transpose(1, 2) @ d, (h, w))  # sample at Rᵀ·d
 
 
 def upright_lut(
@@ -139,9 +162,8 @@ def upright_lut(
     rotation = rotation_matrix(p, r).reshape(-1, 3, 3)
     device = rotation.device if device is None else torch.device(device)
     rotation = rotation.to(device=device, dtype=dtype or rotation.dtype)
-    d = erp_directions(h, w, device=device, dtype=rotation.dtype)
-    lut = d.reshape(1, -1, 3) @ rotation.transpose(1, 2)  # (R·d)ᵀ = dᵀ·Rᵀ
-    return lut.reshape(-1, h, w, 3).permute(0, 3, 1, 2)
+    d = _cached_directions_cf(h, w, device, rotation.dtype)  # 3×hw
+    return (rotation @ d).reshape(-1, 3, h, w)
 
 
 def correct(
@@ -165,9 +187,8 @@ def correct(
     for row0 in range(0, h, rows_per_band):
         row1 = min(h, row0 + rows_per_band)
         if row0 == 0 and row1 == h:
-            d = erp_directions(h, w, device=tilted.device, dtype=tilted.dtype)
+            d = _cached_directions_cf(h, w, tilted.device, tilted.dtype)
         else:
-            d = _row_directions(h, w, row0, row1, tilted.device, tilted.dtype)
-        source = (d.reshape(1, -1, 3) @ rotation.transpose(1, 2)).reshape(-1, row1 - row0, w, 3)  # R·d
-        bands.append(_sample(tilted, source))
+            d = _row_directions(h, w, row0, row1, tilted.device, tilted.dtype).reshape(-1, 3).T
+        bands.append(_sample(tilted, rotation @ d, (row1 - row0, w)))  # sample at R·d
     return bands[0] if len(bands) == 1 else torch.cat(bands, dim=2)

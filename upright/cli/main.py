@@ -1,0 +1,47 @@
+"""The ``upright`` console script: ``upright benchmark …`` and the other sub-commands."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+BENCHMARKS = {
+    "geometry": "upright.benchmarks.geometry",
+    "synthetic": "upright.benchmarks.synthetic",
+    "model": "upright.benchmarks.model",
+}
+
+
+def _benchmark_parser(subparsers: argparse._SubParsersAction) -> None:
+    bench = subparsers.add_parser("benchmark", help="print throughput/latency tables for this device")
+    targets = bench.add_subparsers(dest="target", metavar="TARGET")
+    for name, module in BENCHMARKS.items():
+        try:
+            target = importlib.import_module(module)
+        except ImportError:
+            continue
+        sub = targets.add_parser(name, help=(target.__doc__ or "").strip().splitlines()[0])
+        target.add_arguments(sub)
+        sub.set_defaults(run=target.run)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="upright", description="Upright panorama correction suite.")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    _benchmark_parser(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not hasattr(args, "run"):
+        parser.print_help()
+        return 2
+    result = args.run(args)
+    return result if isinstance(result, int) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
