@@ -1,0 +1,228 @@
+"""Losses (paper Eqs. 12–16 and the released variant): values, gradients, presets, head variants."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+import torch.nn.functional as F
+from omegaconf import OmegaConf
+
+from upright.geometry import correct, tilt, upright_lut
+from upright.losses import PRESETS, UprightLoss, chord_loss, unit_sphere_loss
+from upright.metrics._warnings import reset_warnings
+from upright.metrics.lpips import LPIPS, VGG_CHANNELS, VGG_SLICES
+
+CONF = Path(__file__).resolve().parents[1] / "conf" / "loss"
+H, W = 16, 32
+
+
+def make_batch(seed: int = 0, b: int = 2) -> dict[str, torch.Tensor]:
+    """A consistent batch: the GT upright image is exactly the angle-corrected tilted image."""
+    g = torch.Generator().manual_seed(seed)
+    scene = F.interpolate(torch.rand(b, 3, 4, 8, generator=g), size=(H, W), mode="bilinear", align_corners=False)
+    angles = (torch.rand(b, 2, generator=g) * 2 - 1) * 40
+    erp = tilt(scene, angles[:, 0], angles[:, 1])
+    return {
+        "erp": erp,
+        "upright": correct(erp, angles[:, 0], angles[:, 1]),
+        "lut": upright_lut(angles[:, 0], angles[:, 1], H, W),
+        "angles": angles,
+    }
+
+
+def perturbed_outputs(batch, seed=1, angle_noise=2.0, lut_noise=0.05):
+    g = torch.Generator().manual_seed(seed)
+    angles = (batch["angles"] + angle_noise * torch.randn(batch["angles"].shape, generator=g)).requires_grad_()
+    lut = (batch["lut"] + lut_noise * torch.randn(batch["lut"].shape, generator=g)).requires_grad_()
+    return {"angles": angles, "lut": lut}
+
+
+def grad_of(value: torch.Tensor, wrt: torch.Tensor) -> torch.Tensor:
+    (g,) = torch.autograd.grad(value, wrt, retain_graph=True, allow_unused=True)
+    return torch.zeros_like(wrt) if g is None else g
+
+
+@pytest.fixture(autouse=True)
+def _quiet_warnings():
+    reset_warnings()
+    yield
+
+
+# ----------------------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("preset", ["paper", "official"])
+def test_zero_at_ground_truth(preset):
+    batch = make_batch()
+    loss = UprightLoss.from_preset(preset)
+    out = loss({"angles": batch["angles"].clone(), "lut": batch["lut"].clone()}, batch)
+    for key in ("angle_reg", "angle_image", "angle", "lut_dist", "lut_unit", "lut_image", "lut"):
+        assert out[key].item() == pytest.approx(0.0, abs=1e-5), key
+    # the only non-zero part is τ/PSNR at the PSNR cap of identical images (100 dB)
+    assert out["psnr"].item() == pytest.approx(100.0)
+    assert out["total"].item() == pytest.approx(loss.gamma * loss.tau / 100.0, abs=1e-4)
+
+
+def test_term_values_match_numpy():
+    batch = make_batch()
+    outputs = perturbed_outputs(batch)
+    for preset in ("paper", "official"):
+        loss = UprightLoss.from_preset(preset)
+        out = loss(outputs, batch)
+        d = (outputs["angles"] - batch["angles"]).detach().numpy()
+        sl1 = np.where(np.abs(d) < 1, 0.5 * d**2, np.abs(d) - 0.5).mean()
+        assert out["angle_reg"].item() == pytest.approx(sl1, rel=1e-5)
+        v, v_gt = outputs["lut"].detach().numpy(), batch["lut"].numpy()
+        dist = np.abs(v - v_gt).mean() if preset == "paper" else ((v - v_gt) ** 2).mean()
+        assert out["lut_dist"].item() == pytest.approx(dist, rel=1e-5)
+        n2 = (v**2).sum(1)
+        unit = np.abs(np.sqrt(n2) - 1).mean() if preset == "paper" else np.abs(n2 - 1).mean()
+        assert out["lut_unit"].item() == pytest.approx(unit, rel=1e-4)
+        c = loss.config
+        want_lut = c["lut_weight"] * dist + c["lut_image_weight"] * out["lut_image"].item() + unit
+        assert out["lut"].item() == pytest.approx(want_lut, rel=1e-5)
+        want_per = c["tau"] / out["psnr"].item()
+        assert out["perceptual"].item() == pytest.approx(want_per, rel=1e-6)
+        want_total = c["alpha"] * out["angle"].item() + c["beta"] * want_lut + c["gamma"] * want_per
+        assert out["total"].item() == pytest.approx(want_total, rel=1e-5)
+
+
+def test_gradient_reaches_angles_through_corrected_image():
+    batch = make_batch()
+    outputs = perturbed_outputs(batch)
+    for preset in ("paper", "official"):
+        out = UprightLoss.from_preset(preset)(outputs, batch)
+        g_img = grad_of(out["angle_image"], outputs["angles"])
+        assert torch.isfinite(g_img).all() and g_img.abs().sum() > 0
+        assert grad_of(out["angle_image"], outputs["lut"]).abs().sum() == 0
+        total_grad = grad_of(out["total"], outputs["angles"])
+        reg_grad = grad_of(out["angle_reg"], outputs["angles"])
+        torch.testing.assert_close(total_grad, reg_grad + g_img)
+
+
+def test_official_backpropagates_only_released_terms():
+    batch = make_batch()
+    outputs = perturbed_outputs(batch)
+    loss = UprightLoss.from_preset("official")
+    loss.lpips = LPIPS()  # random-weight LPIPS so that the LPIPS term is present
+    out = loss(outputs, batch)
+    for key in ("lut_unit", "lut_image", "lpips", "psnr", "perceptual"):
+        assert key in out and not out[key].requires_grad, key
+    assert out["lut_dist"].requires_grad and out["total"].requires_grad
+    lut, gt = outputs["lut"], batch["lut"]
+    # d total / d LUT is exactly that of β · MSE(LUT) (computed by hand)
+    want = loss.beta * 2 * (lut.detach() - gt) / lut.numel()
+    torch.testing.assert_close(grad_of(out["total"], lut), want)
+    # the values still enter the logged total
+    assert out["lut"].item() == pytest.approx(
+        out["lut_dist"].item() + 2 * out["lut_image"].item() + out["lut_unit"].item(), rel=1e-6
+    )
+
+
+def test_paper_backpropagates_every_term():
+    batch = make_batch()
+    outputs = perturbed_outputs(batch)
+    loss = UprightLoss.from_preset("paper")
+    loss.lpips = LPIPS()
+    out = loss(outputs, batch)
+    lut = outputs["lut"]
+    for key in ("lut_dist", "lut_unit", "lut_image", "lpips", "psnr", "perceptual"):
+        g = grad_of(out[key], lut)
+        assert torch.isfinite(g).all() and g.abs().sum() > 0, key
+    dist_only = loss.beta * torch.sign(lut.detach() - batch["lut"]) / lut.numel()
+    assert not torch.allclose(grad_of(out["total"], lut), dist_only)
+
+
+def test_lpips_term_from_path_and_missing_warning(tmp_path, caplog):
+    with caplog.at_level(logging.WARNING):
+        UprightLoss.from_preset("paper")
+        UprightLoss.from_preset("official")
+    assert len([r for r in caplog.records if "LPIPS" in r.getMessage()]) == 1
+    batch = make_batch()
+    out = UprightLoss.from_preset("paper")(perturbed_outputs(batch), batch)
+    assert "lpips" not in out and "perceptual" in out
+    g = torch.Generator().manual_seed(0)
+    state, cin = {}, 3
+    for idx, c in zip(VGG_SLICES, VGG_CHANNELS, strict=True):
+        for n in idx:
+            state[f"features.{n}.weight"] = torch.randn(c, cin, 3, 3, generator=g) * 0.05
+            state[f"features.{n}.bias"] = torch.zeros(c)
+            cin = c
+    for k, c in enumerate(VGG_CHANNELS):
+        state[f"lin{k}.model.1.weight"] = torch.rand(1, c, 1, 1, generator=g)
+    torch.save(state, tmp_path / "lpips_vgg.pth")
+    loss = UprightLoss.from_preset("paper", lpips_path=str(tmp_path / "lpips_vgg.pth"))
+    assert loss.state_dict() == {}  # the frozen LPIPS network is not checkpointed
+    outputs = perturbed_outputs(batch)
+    out = loss(outputs, batch)
+    assert out["lpips"].item() > 0 and out["lpips"].requires_grad
+    want = out["lpips"].item() + loss.tau / out["psnr"].item()
+    assert out["perceptual"].item() == pytest.approx(want, rel=1e-6)
+
+
+def test_angle_only_and_lut_only_outputs():
+    batch = make_batch()
+    full = perturbed_outputs(batch)
+    loss = UprightLoss.from_preset("paper")
+    angle_only = loss({"angles": full["angles"]}, batch)
+    assert set(angle_only) == {"angle_reg", "angle_image", "angle", "total"}
+    assert angle_only["total"].item() == pytest.approx(loss.alpha * angle_only["angle"].item())
+    lut_only = loss({"lut": full["lut"]}, {k: v for k, v in batch.items() if k != "angles"})
+    assert not any(k.startswith("angle") for k in lut_only)
+    assert {"lut_dist", "lut_unit", "lut_image", "lut", "psnr", "perceptual", "total"} == set(lut_only)
+    both = loss(full, batch)
+    assert both["total"].item() == pytest.approx(angle_only["total"].item() + lut_only["total"].item(), rel=1e-6)
+    # GT LUT rebuilt from the GT angles when the batch has none
+    no_lut = loss({"lut": full["lut"]}, {k: v for k, v in batch.items() if k != "lut"})
+    assert no_lut["lut_dist"].item() == pytest.approx(lut_only["lut_dist"].item(), rel=1e-5)
+    with pytest.raises(KeyError, match="outputs need"):
+        loss({}, batch)
+
+
+def test_chord_loss_with_up_head():
+    batch = make_batch()
+    full = perturbed_outputs(batch)
+    gt = batch["angles"]
+    p, r = np.radians(full["angles"].detach().numpy()).T
+    up = torch.tensor(np.stack([np.sin(p) * np.cos(r), -np.sin(r), np.cos(p) * np.cos(r)], 1), dtype=torch.float32)
+    gp, gr = np.radians(gt.numpy()).T
+    u_gt = np.stack([np.sin(gp) * np.cos(gr), -np.sin(gr), np.cos(gp) * np.cos(gr)], 1)
+    want = np.linalg.norm(up.numpy() - u_gt, axis=1).mean()
+    loss = UprightLoss.from_preset("paper", angle_loss="chord")
+    scaled = (3.0 * up).requires_grad_()  # the chord normalises the head's output
+    out = loss({"angles": full["angles"], "up": scaled, "lut": full["lut"]}, batch)
+    assert "angle_reg" not in out and out["angle_chord"].item() == pytest.approx(want, rel=1e-5)
+    assert grad_of(out["total"], scaled).abs().sum() > 0
+    from_angles = loss({"angles": full["angles"]}, batch)  # up vector derived from the angles
+    assert from_angles["angle_chord"].item() == pytest.approx(want, rel=1e-4)
+    up_only = loss({"up": scaled}, batch)  # angles for the corrected image derived from the up vector
+    assert up_only["angle_image"].item() == pytest.approx(from_angles["angle_image"].item(), rel=1e-3)
+    assert chord_loss(torch.tensor([[0.0, 0, 1]]), torch.tensor([[0.0, 0, 1]])).item() == 0.0
+
+
+def test_unit_sphere_kinds():
+    v = torch.zeros(1, 3, 2, 2)
+    v[:, 2] = 2.0
+    assert unit_sphere_loss(v, "norm").item() == pytest.approx(1.0)
+    assert unit_sphere_loss(v, "squared_norm").item() == pytest.approx(3.0)
+
+
+def test_bad_options_raise():
+    with pytest.raises(ValueError, match="lut_loss"):
+        UprightLoss(lut_loss="l2")
+    with pytest.raises(ValueError, match="unit_sphere"):
+        UprightLoss(unit_sphere="cube")
+    with pytest.raises(ValueError, match="preset"):
+        UprightLoss.from_preset("nope")
+
+
+@pytest.mark.parametrize("preset", ["paper", "official"])
+def test_yaml_presets_match_and_build(preset):
+    # conf/loss/*.yaml hold the plain keyword arguments the LightningModule stores and builds the loss from.
+    cfg = OmegaConf.load(CONF / f"{preset}.yaml")
+    args = OmegaConf.to_container(cfg)
+    assert {k: args[k] for k in PRESETS[preset]} == PRESETS[preset]
+    loss = UprightLoss(**args)
+    assert loss.config == UprightLoss.from_preset(preset).config
