@@ -1,0 +1,6 @@
+# @package model.network
+# Table VI row 3: + circular padding (stage 1, as the released code).
+variant: cnn_only
+circular_padding: stage1
+hfm: false
+channel_attention: false

@@ -1,0 +1,36 @@
+# The embedded procedural panoramas (upright.synthetic): nothing to download.
+_target_: upright.data.PanoramaDataModule
+height: 64              # ERP height; width 2·height, cube faces height/2
+batch_size: 32
+eval_batch_size: 50
+num_workers: 0          # the scene pools are pre-rendered in memory; workers would only copy them
+pin_memory: false
+val_seed: 1             # validation tilts: a function of (val_seed, index)
+test_seed: 2            # test tilts: a function of (test_seed, index)
+tilt: ${tilts}
+eval_tilt: null
+augmentation:
+  yaw: true
+  flip: 0.5
+  brightness: 0.2
+  contrast: 0.2
+  saturation: 0.2
+corruption: ${corruption}
+train:
+  _target_: upright.data.SyntheticPanoramas
+  _partial_: true
+  length: 4000          # distinct training scenes (fresh tilts every epoch)
+  seed: 0
+  cache: true
+val:
+  _target_: upright.data.SyntheticPanoramas
+  _partial_: true
+  length: 200
+  seed: 1000
+  cache: true
+test:
+  _target_: upright.data.SyntheticPanoramas
+  _partial_: true
+  length: 1000
+  seed: 2000
+  cache: true

@@ -1,0 +1,13 @@
+# @package hydra
+# Unique run directories (microseconds), one sub-directory per multirun job.
+run:
+  dir: outputs/${task_name}/runs/${now:%Y-%m-%d_%H-%M-%S-%f}
+sweep:
+  dir: outputs/${task_name}/multiruns/${now:%Y-%m-%d_%H-%M-%S-%f}
+  subdir: ${hydra.job.num}
+job:
+  chdir: false
+job_logging:
+  handlers:
+    file:
+      filename: ${hydra.runtime.output_dir}/${task_name}.log

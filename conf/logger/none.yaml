@@ -1,0 +1,2 @@
+# No logger (metrics.json and checkpoints are still written).
+{}

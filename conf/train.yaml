@@ -1,0 +1,36 @@
+# python train.py [group=option ...] [key=value ...]
+# The default job trains the `small` preset on the embedded synthetic panoramas on CPU and tests it on a
+# held-out synthetic set of 1,000 deterministic tilts over ±90° (see README).
+defaults:
+  - schema
+  - paths: default
+  - data: synthetic
+  - tilts: r90
+  - model: small
+  - alignment: imp
+  - branches: full
+  - task: joint
+  - loss: paper
+  - trainer: cpu
+  - logger: csv
+  - callbacks: default
+  - launcher: local
+  - hydra: default
+  - corruption: none
+  - _self_
+  # override groups come last
+  - experiment: null
+  - ablation: null
+  - debug: null
+  - optional local: default
+
+task_name: train
+tags: [dev]
+group: ${task_name}     # W&B group (ablation files set it to the table)
+seed: 100
+train: true
+test: true
+ckpt_path: null         # resume training from this checkpoint
+monitor: val/up/median  # checkpoint selection (set by task/)
+monitor_mode: min
+print_metrics: true

@@ -1,0 +1,23 @@
+"""Train (and test) one configuration: python train.py [overrides]; one paper table: python train.py -m ablation=table6."""
+
+import os
+from pathlib import Path
+
+import hydra
+from omegaconf import DictConfig
+
+from upright.cli.train import run
+from upright.config import register_configs
+
+register_configs()
+os.environ.setdefault("PROJECT_ROOT", str(Path(__file__).resolve().parent))  # ${paths.root_dir}
+
+
+@hydra.main(version_base="1.3", config_path="conf", config_name="train")
+def main(cfg: DictConfig) -> float | None:
+    metrics = run(cfg)
+    return metrics.get(cfg.monitor)  # what a sweeper optimises
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,60 @@
+"""The work behind ``python eval.py``: score a checkpoint (or a training-free method) on a test set."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+from omegaconf import DictConfig
+
+from upright.cli.train import finish_loggers, instantiate_dict, numeric_metrics, prepare_run_dir, print_metrics
+from upright.cli.train import write_metrics as _write_metrics
+
+log = logging.getLogger(__name__)
+METHODS = ("network",)
+
+
+def load_system(ckpt_path: str | Path, map_location: str = "cpu"):
+    """The :class:`~upright.lit.UprightSystem` of a checkpoint; raises FileNotFoundError naming a missing file."""
+    from upright.lit import UprightSystem
+
+    path = Path(ckpt_path).expanduser()
+    if not path.is_file():
+        raise FileNotFoundError(f"ckpt_path={ckpt_path}: no such checkpoint file")
+    return UprightSystem.load_from_checkpoint(str(path), map_location=map_location, weights_only=True)
+
+
+def run(cfg: DictConfig) -> dict[str, float]:
+    """Evaluate ``cfg.method`` on ``cfg.data``'s test split (with ``cfg.corruption``); writes metrics.json."""
+    import lightning as L
+    from hydra.utils import instantiate
+
+    if cfg.method not in METHODS:
+        raise ValueError(f"method={cfg.method!r}: choose one of {METHODS}")
+    if cfg.get("ckpt_path") is None:
+        raise ValueError("method=network needs ckpt_path=PATH (a checkpoint written by train.py)")
+    L.seed_everything(cfg.seed, workers=True)
+    output_dir = prepare_run_dir(cfg)
+    model = load_system(cfg.ckpt_path)
+    data_cfg = cfg.data
+    if data_cfg.height != model.hparams.network.get("img_height", data_cfg.height):
+        log.warning(
+            "data.height=%s differs from the checkpoint's input height %s",
+            data_cfg.height,
+            model.hparams.network.get("img_height"),
+        )
+    data = instantiate(data_cfg, manifest_dir=str(output_dir), train=None, val=None)
+    loggers = instantiate_dict(cfg.get("logger"))
+    trainer = instantiate(cfg.trainer, logger=loggers or False, callbacks=[])
+    metrics: dict[str, float] = {}
+    failed = True
+    try:
+        for result in trainer.test(model, datamodule=data):
+            metrics.update(numeric_metrics(result))
+        failed = False
+    finally:
+        finish_loggers(loggers, failed)
+        _write_metrics(output_dir, metrics)
+    if cfg.get("print_metrics", True):
+        print_metrics(metrics)
+    return metrics

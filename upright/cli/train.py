@@ -1,0 +1,134 @@
+"""The work behind ``python train.py``: a plain, tested ``run(cfg) -> metrics``."""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+import subprocess
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+log = logging.getLogger(__name__)
+PROJECT_ROOT = Path(__file__).resolve().parents[2]
+
+
+def git_revision() -> str:
+    """The commit of the code that runs (with ``-dirty`` for uncommitted changes), or ``unknown``."""
+    try:
+        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=5)
+        if rev.returncode != 0:
+            return "unknown"
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"], cwd=PROJECT_ROOT, capture_output=True, text=True
+        )
+        return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def prepare_run_dir(cfg: DictConfig) -> Path:
+    """Create the run directory and record what makes the run reproducible: config, seed, git revision."""
+    output_dir = Path(cfg.paths.output_dir)
+    output_dir.mkdir(parents=True, exist_ok=True)
+    (output_dir / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
+    info = {"git_revision": git_revision(), "seed": cfg.get("seed"), "task_name": cfg.get("task_name")}
+    (output_dir / "run.json").write_text(json.dumps(info, indent=2))
+    # W&B writes only inside the run directory.
+    for key in ("WANDB_DIR", "WANDB_CACHE_DIR", "WANDB_CONFIG_DIR", "WANDB_DATA_DIR", "WANDB_ARTIFACT_DIR"):
+        os.environ[key] = str(output_dir / "wandb")
+    (output_dir / "wandb").mkdir(exist_ok=True)
+    return output_dir
+
+
+def instantiate_dict(node: DictConfig | None) -> list[Any]:
+    """Instantiate every ``_target_`` entry of a mapping of configs (callbacks, loggers)."""
+    from hydra.utils import instantiate
+
+    if not node:
+        return []
+    return [instantiate(value) for value in node.values() if isinstance(value, Mapping) and "_target_" in value]
+
+
+def numeric_metrics(metrics: Mapping[str, Any]) -> dict[str, float]:
+    """Tensors and numbers → a flat ``{key: float}`` (non-finite values kept as null-free floats)."""
+    out = {}
+    for key, value in metrics.items():
+        try:
+            out[key] = float(value)
+        except (TypeError, ValueError):
+            continue
+    return out
+
+
+def write_metrics(output_dir: Path, metrics: Mapping[str, float]) -> Path:
+    """``metrics.json``: one flat JSON object, numbers only (NaN/inf written as null is not valid: dropped)."""
+    clean = {k: v for k, v in sorted(metrics.items()) if math.isfinite(v)}
+    path = output_dir / "metrics.json"
+    path.write_text(json.dumps(clean, indent=2))
+    return path
+
+
+def finish_loggers(loggers: list[Any], failed: bool) -> None:
+    """Close every logger's run, also on failure, so that multirun jobs never share a W&B run."""
+    for logger in loggers:
+        experiment = getattr(logger, "_experiment", None)
+        if experiment is not None and hasattr(experiment, "finish"):
+            experiment.finish(exit_code=1 if failed else 0)
+        elif hasattr(logger, "finalize"):
+            logger.finalize("failed" if failed else "success")
+
+
+def print_metrics(metrics: Mapping[str, float], prefix: str = "test") -> None:
+    """A compact table of the headline metrics of one split."""
+    keys = [
+        f"{prefix}/up/acc@5", f"{prefix}/up/median", f"{prefix}/up/mean",
+        f"{prefix}/angle/acc@1", f"{prefix}/angle/acc@2", f"{prefix}/angle/acc@5", f"{prefix}/angle/acc@12",
+        f"{prefix}/angle/median", f"{prefix}/angle@±60/acc@5", f"{prefix}/angle@±60/median",
+        f"{prefix}/up@±60/median", f"{prefix}/image/psnr", f"{prefix}/image/ssim", f"{prefix}/image/nrmse",
+        f"{prefix}/image/nmae", f"{prefix}/image/fid", f"{prefix}/image/lpips",
+    ]  # fmt: skip
+    rows = [(k, metrics[k]) for k in keys if k in metrics]
+    if not rows:
+        return
+    width = max(len(k) for k, _ in rows)
+    print("\n| metric".ljust(width + 3) + " | value |\n|" + "-" * (width + 2) + "|-------|")
+    for key, value in rows:
+        print(f"| {key.ljust(width)} | {value:.4g} |")
+
+
+def run(cfg: DictConfig) -> dict[str, float]:
+    """Train (and test) one configuration; returns the metrics also written to ``metrics.json``."""
+    import lightning as L
+    from hydra.utils import instantiate
+
+    L.seed_everything(cfg.seed, workers=True)
+    output_dir = prepare_run_dir(cfg)
+    data = instantiate(cfg.data, manifest_dir=str(output_dir))
+    model = instantiate(cfg.model)
+    callbacks = instantiate_dict(cfg.get("callbacks"))
+    loggers = instantiate_dict(cfg.get("logger"))
+    trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
+    metrics: dict[str, float] = {}
+    failed = True
+    try:
+        if cfg.get("train", True):
+            trainer.fit(model, datamodule=data, ckpt_path=cfg.get("ckpt_path"))
+            metrics.update(numeric_metrics(trainer.callback_metrics))
+        if cfg.get("test", True):
+            best = getattr(trainer.checkpoint_callback, "best_model_path", "") if cfg.get("train", True) else ""
+            ckpt = best if best else (None if cfg.get("train", True) else cfg.get("ckpt_path"))
+            log.info("testing %s", ckpt or "the final weights")
+            for result in trainer.test(model, datamodule=data, ckpt_path=ckpt):
+                metrics.update(numeric_metrics(result))
+        failed = False
+    finally:
+        finish_loggers(loggers, failed)
+        write_metrics(output_dir, metrics)
+    if cfg.get("print_metrics", True):
+        print_metrics(metrics)
+    return metrics
