@@ -1,4 +1,7 @@
-"""Train (and test) one configuration: python train.py [overrides]; one paper table: python train.py -m ablation=table6."""
+"""Train (and test) one configuration: python train.py [overrides].
+
+One paper table per multirun: python train.py -m ablation=table6
+"""
 
 import os
 from pathlib import Path
