@@ -1,0 +1,180 @@
+"""The experiment suite: typed configs, one multirun per table, run(cfg) end to end, checkpoint round trip."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+from hydra.errors import ConfigCompositionException
+from omegaconf import OmegaConf, open_dict
+
+from upright.config import register_configs
+
+ROOT = Path(__file__).resolve().parents[1]
+CONF = ROOT / "conf"
+TABLES = {
+    "table6": ("branches", ["vit_only", "convnext", "convnext_cp", "convnext_cp_hfm", "convnext_cp_hfm_ca", "full"]),
+    "table7": ("task", ["angle", "lut", "joint"]),
+    "alignment": ("alignment", ["imp", "exp"]),
+    "ranges": ("tilts", ["r30", "r60", "r90"]),
+}
+register_configs()
+os.environ.setdefault("PROJECT_ROOT", str(ROOT))
+
+
+def compose_cfg(name: str = "train", overrides: list[str] | None = None, hydra_cfg: bool = False):
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        return compose(config_name=name, overrides=overrides or [], return_hydra_config=hydra_cfg)
+
+
+def into(cfg, tmp_path: Path):
+    """Point a composed config's run directory into tmp_path (what Hydra does for a real run)."""
+    with open_dict(cfg):
+        cfg.paths.output_dir = str(tmp_path)
+        cfg.print_metrics = False
+        if "hydra" in cfg:
+            del cfg.hydra
+    return cfg
+
+
+@pytest.mark.parametrize("table", sorted(TABLES))
+def test_each_table_sweeps_exactly_its_rows(table):
+    cfg = compose_cfg(overrides=[f"ablation={table}"], hydra_cfg=True)
+    group, rows = TABLES[table]
+    params = dict(cfg.hydra.sweeper.params)
+    assert params == {group: ",".join(rows)}
+    assert cfg.group == table and str(cfg.hydra.mode) == "RunMode.MULTIRUN"
+    for row in rows:  # every row composes
+        compose_cfg(overrides=[f"ablation={table}", f"{group}={row}"])
+
+
+def test_table6_rows_switch_what_the_table_says():
+    expected = {
+        "vit_only": ("vit_only", "none", False, False),
+        "convnext": ("cnn_only", "none", False, False),
+        "convnext_cp": ("cnn_only", "stage1", False, False),
+        "convnext_cp_hfm": ("cnn_only", "stage1", True, False),
+        "convnext_cp_hfm_ca": ("cnn_only", "stage1", True, True),
+        "full": ("full", "stage1", True, True),
+    }
+    for row, (variant, cp, hfm, ca) in expected.items():
+        net = compose_cfg(overrides=[f"branches={row}"]).model.network
+        assert (net.variant.value, net.circular_padding.value, net.hfm, net.channel_attention) == (variant, cp, hfm, ca)
+
+
+def test_robustness_sweep_is_an_eval_sweep():
+    cfg = compose_cfg("eval", overrides=["ablation=robustness"], hydra_cfg=True)
+    rows = cfg.hydra.sweeper.params["corruption"].split(",")
+    assert rows[0] == "none" and len(rows) == 10
+    noisy = compose_cfg("eval", overrides=["corruption=noise03"]).data.corruption
+    mosaic = compose_cfg("eval", overrides=["corruption=mosaic96"]).data.corruption
+    assert noisy.noise_std == 0.03 and mosaic.mosaic_size == 96 and mosaic.mosaic_block == 10
+
+
+@pytest.mark.parametrize(
+    "override,message",
+    [
+        ("model.network.hfmm=false", "hfmm"),
+        ("model.network.circular_padding=left", "circular_padding"),
+        ("model.loss.lut_loss=l3", "lut_loss"),
+        ("model.network.hfm=maybe", "hfm"),
+    ],
+)
+def test_wrong_key_or_switch_fails_at_compose_time(override, message):
+    with pytest.raises(ConfigCompositionException) as error:
+        compose_cfg(overrides=[override])
+    assert message in str(error.value) + str(error.value.__cause__)
+
+
+def test_paper_experiments_match_the_paper_setup():
+    for name in ("sun360_imp", "sun360_exp", "m3d_imp", "m3d_exp"):
+        cfg = compose_cfg(overrides=[f"experiment={name}"])
+        assert cfg.model.network.preset == "paper" and cfg.model.network.alignment.value == name.split("_")[1]
+        assert (cfg.data.height, cfg.data.batch_size, cfg.seed, cfg.trainer.max_epochs) == (256, 6, 100, 100)
+        assert cfg.model.optimizer._target_ == "torch.optim.Adam" and cfg.model.optimizer.lr == 1e-4
+        assert (cfg.tilts.max_pitch, cfg.tilts.max_roll) == (90, 90)
+
+
+@pytest.fixture(scope="module")
+def trained_run(tmp_path_factory):
+    from upright.cli.train import run
+
+    tmp_path = tmp_path_factory.mktemp("run")
+    cfg = into(compose_cfg(overrides=["debug=limit", "logger=csv"]), tmp_path)
+    metrics = run(cfg)
+    return tmp_path, metrics, cfg
+
+
+@pytest.mark.slow
+def test_run_writes_a_reproducible_run_directory(trained_run):
+    run_dir, metrics, _ = trained_run
+    saved = json.loads((run_dir / "metrics.json").read_text())
+    assert saved and all(isinstance(v, float | int) for v in saved.values())
+    for key in ("test/angle/acc@5", "test/up/median", "test/angle@±60/acc@5", "test/image/psnr", "val/up/median"):
+        assert key in saved, key
+    assert saved["test/up/median"] == pytest.approx(metrics["test/up/median"])
+    assert (run_dir / "checkpoints" / "last.ckpt").is_file() and (run_dir / "checkpoints" / "best.ckpt").is_file()
+    assert (run_dir / "tilts_val.csv").is_file() and (run_dir / "tilts_test.csv").is_file()
+    assert OmegaConf.load(run_dir / "config.yaml").seed == 100
+    assert json.loads((run_dir / "run.json").read_text())["git_revision"]
+    assert any((run_dir / "samples").glob("*.jpg"))
+    assert (run_dir / "csv" / "metrics.csv").is_file()
+
+
+@pytest.mark.slow
+def test_checkpoint_round_trip_without_hydra(trained_run):
+    from upright.lit import UprightSystem
+
+    run_dir, _, _ = trained_run
+    path = run_dir / "checkpoints" / "last.ckpt"
+    checkpoint = torch.load(path, weights_only=True)  # plain data only: no pickled objects
+    assert checkpoint["hyper_parameters"]["network"]["preset"] == "tiny"
+    system = UprightSystem.load_from_checkpoint(path, weights_only=True).eval()
+    again = UprightSystem(**checkpoint["hyper_parameters"]).eval()
+    again.load_state_dict(checkpoint["state_dict"])
+    erp = torch.rand(2, 3, 64, 128)
+    from upright.geometry import erp_to_cube
+
+    cube = erp_to_cube(erp, 32)
+    with torch.no_grad():
+        a, b = system(erp, cube), again(erp, cube)
+    torch.testing.assert_close(a["angles"], b["angles"])
+    torch.testing.assert_close(a["lut"], b["lut"])
+
+
+@pytest.mark.slow
+def test_eval_scores_a_checkpoint_with_corruptions(trained_run, tmp_path):
+    from upright.cli.evaluate import run as evaluate
+
+    run_dir, _, _ = trained_run
+    ckpt = str(run_dir / "checkpoints" / "last.ckpt")
+    base = ["data.height=64", "data.test.length=8", "data.eval_batch_size=4", f"ckpt_path={ckpt}"]
+    clean = evaluate(into(compose_cfg("eval", overrides=base), tmp_path / "clean"))
+    noisy = evaluate(into(compose_cfg("eval", overrides=[*base, "corruption=noise05"]), tmp_path / "noisy"))
+    assert set(clean) == set(noisy) and "test/up/median" in clean
+    assert clean["test/image/psnr"] != noisy["test/image/psnr"]
+    assert json.loads((tmp_path / "noisy" / "metrics.json").read_text())["test/up/median"] == noisy["test/up/median"]
+    with pytest.raises(FileNotFoundError, match="missing.ckpt"):
+        evaluate(into(compose_cfg("eval", overrides=[*base[:-1], "ckpt_path=missing.ckpt"]), tmp_path / "x"))
+
+
+@pytest.mark.slow
+def test_multirun_table6_fast_dev_run(tmp_path):
+    """One subprocess: the real entry point runs every row of Table VI in one multirun."""
+    command = [sys.executable, str(ROOT / "train.py"), "-m", "ablation=table6", "debug=fdr", "print_metrics=false",
+               f"hydra.sweep.dir={tmp_path}"]  # fmt: skip
+    result = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr[-3000:]
+    jobs = sorted(p for p in tmp_path.iterdir() if p.is_dir() and p.name.isdigit())
+    assert [p.name for p in jobs] == [str(k) for k in range(6)]
+    for job, row in zip(jobs, TABLES["table6"][1], strict=True):
+        assert f"branches={row}" in (job / ".hydra" / "overrides.yaml").read_text()
+        assert json.loads((job / "metrics.json").read_text())
