@@ -19,7 +19,7 @@ defaults:
   - corruption: none
   - _self_
   # override groups come last
-  - experiment: null
+  - experiment: synthetic_cpu   # the default CPU job; paper runs: experiment=sun360_imp etc.
   - ablation: null
   - debug: null
   - optional local: default

@@ -66,7 +66,7 @@ def test_table6_rows_switch_what_the_table_says():
         "full": ("full", "stage1", True, True),
     }
     for row, (variant, cp, hfm, ca) in expected.items():
-        net = compose_cfg(overrides=[f"branches={row}"]).model.network
+        net = compose_cfg(overrides=["ablation=table6", f"branches={row}"]).model.network
         assert (net.variant.value, net.circular_padding.value, net.hfm, net.channel_attention) == (variant, cp, hfm, ca)
 
 
@@ -108,7 +108,7 @@ def trained_run(tmp_path_factory):
     from upright.cli.train import run
 
     tmp_path = tmp_path_factory.mktemp("run")
-    cfg = into(compose_cfg(overrides=["debug=limit", "logger=csv"]), tmp_path)
+    cfg = into(compose_cfg(overrides=["debug=limit", "logger=csv", "task=joint", "branches=full"]), tmp_path)
     metrics = run(cfg)
     return tmp_path, metrics, cfg
 
@@ -178,3 +178,11 @@ def test_multirun_table6_fast_dev_run(tmp_path):
     for job, row in zip(jobs, TABLES["table6"][1], strict=True):
         assert f"branches={row}" in (job / ".hydra" / "overrides.yaml").read_text()
         assert json.loads((job / "metrics.json").read_text())
+
+
+def test_default_job_is_the_cpu_angle_job():
+    cfg = compose_cfg()
+    net = cfg.model.network
+    assert (net.preset, net.variant.value, net.angle_head.value, cfg.data.height) == ("small", "angle_only", "up", 64)
+    assert cfg.data.test.length == 1000 and (cfg.tilts.max_pitch, cfg.tilts.max_roll) == (90, 90)
+    assert cfg.model.loss.angle_loss.value == "chord"

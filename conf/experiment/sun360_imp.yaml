@@ -7,6 +7,7 @@ defaults:
   - override /model: paper
   - override /alignment: imp
   - override /branches: full
+  - override /task: joint
   - override /tilts: r90
   - override /loss: paper
   - override /trainer: gpu

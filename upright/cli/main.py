@@ -10,6 +10,7 @@ BENCHMARKS = {
     "geometry": "upright.benchmarks.geometry",
     "synthetic": "upright.benchmarks.synthetic",
     "model": "upright.benchmarks.model",
+    "classical": "upright.benchmarks.classical",
 }
 
 

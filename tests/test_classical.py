@@ -1,0 +1,137 @@
+"""The training-free line-based baseline (upright.classical): recovery, declining, hybrid refinement."""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from upright.classical import VPConfig, estimate_up, extract_segments, refine_with_prior
+from upright.classical.lines import erp_gray, lift_face_points
+from upright.geometry import cube_face_directions, tilt, up_vector
+from upright.metrics.functional import up_vector_error
+from upright.synthetic import render
+
+
+@functools.lru_cache(maxsize=8)
+def _scene(index: int, kind: str, height: int = 256) -> torch.Tensor:
+    image = render(index, height=height, kind=kind)
+    return torch.from_numpy(image).permute(2, 0, 1)[None].float() / 255.0  # 1×3×H×W
+
+
+def _tilted(index: int, kind: str, pitch: float, roll: float) -> torch.Tensor:
+    return tilt(_scene(index, kind), pitch, roll)[0]  # 3×H×W
+
+
+def _error(pitch: float, roll: float, gt: tuple[float, float]) -> float:
+    return up_vector_error(torch.tensor([[pitch, roll]]), torch.tensor([gt])).item()
+
+
+def _angle(u: np.ndarray, v: np.ndarray) -> float:
+    return math.degrees(math.acos(float(np.clip(u @ v / np.linalg.norm(u) / np.linalg.norm(v), -1.0, 1.0))))
+
+
+def test_lifted_face_points_match_cube_face_directions() -> None:
+    face = 16
+    dirs = cube_face_directions(face, dtype=torch.float64).numpy()
+    k, row, col = np.array([0, 2, 4, 5]), np.array([0, 3, 15, 7]), np.array([5, 0, 9, 15])
+    rays = lift_face_points(k, col.astype(float), row.astype(float), face)
+    expected = dirs[k, row, col] / np.linalg.norm(dirs[k, row, col], axis=-1, keepdims=True)
+    np.testing.assert_allclose(rays, expected, atol=1e-12)
+
+
+def test_segment_normals_are_orthogonal_to_their_endpoints() -> None:
+    segs = extract_segments(erp_gray(_tilted(4, "indoor", 10.0, -5.0), 512))
+    assert len(segs) > 50
+    np.testing.assert_allclose(np.abs((segs.normals * segs.a).sum(-1)), 0, atol=1e-9)
+    np.testing.assert_allclose(np.abs((segs.normals * segs.b).sum(-1)), 0, atol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(segs.normals, axis=-1), 1, atol=1e-9)
+
+
+# Room 4 has clear verticals and a bright ceiling: every tilt, 60° included, must come back within 1°.
+@pytest.mark.parametrize(
+    "pitch, roll", [(0.0, 0.0), (15.0, -10.0), (-30.0, 25.0), (45.0, 0.0), (0.0, -60.0), (60.0, 10.0)]
+)
+def test_recovers_tilted_manhattan_room(pitch: float, roll: float) -> None:
+    result = estimate_up(_tilted(4, "indoor", pitch, roll))
+    assert result is not None, "a well-lit Manhattan room must be answered"
+    assert _error(result.pitch, result.roll, (pitch, roll)) < 1.0
+    assert 0.0 < result.confidence <= 1.0 and result.inliers >= VPConfig().min_inliers
+    np.testing.assert_allclose(result.up, up_vector(result.pitch, result.roll).double().numpy(), atol=1e-6)
+
+
+# Under a 45° total tilt the vertical is the Manhattan axis nearest the zenith: any room must be recovered.
+@pytest.mark.parametrize("index, pitch, roll", [(0, 20.0, -10.0), (1, -25.0, 15.0), (2, 10.0, 28.0), (3, -28.0, -20.0)])
+def test_recovers_rooms_under_45_degrees(index: int, pitch: float, roll: float) -> None:
+    result = estimate_up(_tilted(index, "indoor", pitch, roll))
+    assert result is not None
+    assert _error(result.pitch, result.roll, (pitch, roll)) < 1.0
+
+
+@pytest.mark.parametrize("index, pitch, roll", [(0, 12.0, -20.0), (1, -25.0, 5.0), (2, 30.0, 30.0), (3, -5.0, 40.0)])
+def test_sparse_scene_declined_or_accurate(index: int, pitch: float, roll: float) -> None:
+    result = estimate_up(_tilted(index, "sparse", pitch, roll))
+    if result is not None:
+        assert _error(result.pitch, result.roll, (pitch, roll)) < 5.0, f"confidently wrong ({result.confidence:.2f})"
+
+
+@pytest.mark.parametrize("value", [0.0, 0.5, 1.0])
+def test_declines_flat_image(value: float) -> None:
+    assert estimate_up(np.full((256, 512, 3), value, np.float32)) is None
+
+
+def test_declines_noise() -> None:
+    noise = np.random.default_rng(0).integers(0, 256, (256, 512, 3), dtype=np.uint8)
+    assert estimate_up(noise) is None
+
+
+def test_accepts_any_height_and_layout() -> None:
+    image = _tilted(4, "indoor", 20.0, -15.0)  # 3×256×512 float
+    as_numpy = (image.permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    for erp in (image[None], as_numpy):
+        result = estimate_up(erp)
+        assert result is not None and _error(result.pitch, result.roll, (20.0, -15.0)) < 1.0
+    with pytest.raises(ValueError, match="2:1"):
+        estimate_up(np.zeros((100, 150, 3), np.uint8))
+
+
+def test_hybrid_ignores_a_strong_wrong_hypothesis_far_from_the_prior() -> None:
+    # Room 2 tilted by 60°: the global estimate picks a horizontal Manhattan axis (~90° off).
+    gt = (0.0, -60.0)
+    image = _tilted(2, "indoor", *gt)
+    glob = estimate_up(image)
+    assert glob is None or _error(glob.pitch, glob.roll, gt) > 45.0, "scene no longer a hard case: pick another"
+    prior = (gt[0] + 2.5, gt[1] - 2.0)
+    hybrid = refine_with_prior(image, *prior, window_deg=10.0)
+    assert not hybrid.fallback
+    assert _error(hybrid.pitch, hybrid.roll, gt) < 1.0
+    assert _error(hybrid.pitch, hybrid.roll, prior) <= 10.0
+
+
+def test_hybrid_stays_in_the_window_or_falls_back() -> None:
+    # A prior 40° away from the truth: the lines near it must not pull the answer out of the window.
+    gt = (10.0, -5.0)
+    prior = (50.0, -5.0)
+    hybrid = refine_with_prior(_tilted(4, "indoor", *gt), *prior, window_deg=10.0)
+    assert _angle(hybrid.up, up_vector(*prior).double().numpy()) <= 10.0 + 1e-6
+
+
+def test_hybrid_falls_back_to_the_prior_without_evidence() -> None:
+    hybrid = refine_with_prior(np.full((256, 512, 3), 128, np.uint8), 12.0, -7.0)
+    assert hybrid.fallback and hybrid.source == "prior" and hybrid.confidence == 0.0
+    assert (hybrid.pitch, hybrid.roll) == (12.0, -7.0)
+
+
+def test_hybrid_no_worse_than_a_noisy_prior() -> None:
+    rng = np.random.default_rng(0)
+    prior_errors, hybrid_errors = [], []
+    for index, kind in [(0, "indoor"), (1, "indoor"), (2, "outdoor"), (3, "outdoor"), (0, "sparse"), (5, "indoor")]:
+        gt = tuple(float(a) for a in rng.uniform(-40.0, 40.0, 2))
+        prior = (gt[0] + rng.normal(0.0, 3.0), gt[1] + rng.normal(0.0, 3.0))
+        hybrid = refine_with_prior(_tilted(index, kind, *gt), *prior)
+        prior_errors.append(_error(*prior, gt))
+        hybrid_errors.append(_error(hybrid.pitch, hybrid.roll, gt))
+    assert np.median(hybrid_errors) <= np.median(prior_errors)
