@@ -65,11 +65,13 @@ def run(args: argparse.Namespace | None = None) -> dict:
     face = h // 2
     results: dict[str, float] = {}
 
-    results["tilt"] = b / time_call(lambda: tilt(images, pitch, roll), repeats=args.repeats)
-    results["erp_to_cube"] = b / time_call(lambda: erp_to_cube(images, face), repeats=args.repeats)
+    results["tilt"] = b / time_call(lambda: tilt(images, pitch, roll), repeats=args.repeats, min_seconds=1.0)
+    results["erp_to_cube"] = b / time_call(lambda: erp_to_cube(images, face), repeats=args.repeats, min_seconds=1.0)
     batch = {"upright": (images * 255).to(torch.uint8), "angles": torch.stack([pitch, roll], 1)}
     transform = BatchTransform()
-    results["batch_transform"] = b / time_call(lambda: transform(batch, train=True), repeats=args.repeats)
+    results["batch_transform"] = b / time_call(
+        lambda: transform(batch, train=True), repeats=args.repeats, min_seconds=1.0
+    )
 
     rows = []
     try:

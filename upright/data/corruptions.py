@@ -46,39 +46,33 @@ def mosaic_occlusion(images: Tensor, size: int, block: int = 10, generator: torc
 
 def yaw_shift(images: Tensor, generator: torch.Generator | None = None) -> Tensor:
     """Rotate each panorama about the vertical axis by a random whole number of columns (label-free)."""
-    b, _, _, w = images.shape
-    shifts = torch.randint(0, w, (b,), generator=generator).to(images.device)
-    cols = (torch.arange(w, device=images.device)[None] - shifts[:, None]) % w  # B×W
-    return images.gather(3, cols[:, None, None, :].expand_as(images))
+    shifts = torch.randint(0, images.shape[-1], (images.shape[0],), generator=generator).tolist()
+    return torch.stack([torch.roll(image, shift, dims=-1) for image, shift in zip(images, shifts, strict=True)])
 
 
 def horizontal_flip(images: Tensor, p: float = 0.5, generator: torch.Generator | None = None) -> Tensor:
     """Mirror each panorama left-right with probability ``p`` (an upright mirror image stays upright)."""
-    flip = (torch.rand(images.shape[0], generator=generator) < p).to(images.device)
-    return torch.where(flip[:, None, None, None], images.flip(-1), images)
+    flips = (torch.rand(images.shape[0], generator=generator) < p).tolist()
+    return torch.stack([image.flip(-1) if flip else image for image, flip in zip(images, flips, strict=True)])
 
 
 def photometric_jitter(
-    images: Tensor,
-    brightness: float,
-    contrast: float,
-    saturation: float,
-    generator: torch.Generator | None = None,
+    images: Tensor, brightness: float, contrast: float, saturation: float, generator: torch.Generator | None = None
 ) -> Tensor:
-    """Random brightness, contrast and saturation factors in [1 − a, 1 + a] per image."""
+    """Random brightness b, contrast c and saturation s factors in [1 − a, 1 + a] per image, clipped to [0, 1].
+
+    Brightness scales x; contrast blends with the image mean m, saturation with the per-pixel gray g (both
+    linear), so the three fold into one pass: out = b·c·(s·x + (1 − s)·g(x)) + b·(1 − c)·m(x).
+    """
     b = images.shape[0]
 
     def factors(amount: float) -> Tensor:
         u = torch.rand(b, 1, 1, 1, generator=generator).to(images.device, images.dtype)
         return 1.0 + amount * (2.0 * u - 1.0)
 
-    out = images
-    if brightness > 0:
-        out = out * factors(brightness)
-    if contrast > 0:
-        mean = out.mean(dim=(1, 2, 3), keepdim=True)
-        out = (out - mean) * factors(contrast) + mean
-    if saturation > 0:
-        gray = (0.299 * out[:, :1] + 0.587 * out[:, 1:2] + 0.114 * out[:, 2:3]).expand_as(out)
-        out = (out - gray) * factors(saturation) + gray
-    return out.clamp(0.0, 1.0)
+    bright, contr, sat = factors(brightness), factors(contrast), factors(saturation)
+    mean = images.mean(dim=(1, 2, 3), keepdim=True)
+    r, g, b_ = images[:, :1], images[:, 1:2], images[:, 2:3]
+    gray = torch.addcmul(torch.addcmul(r * 0.299, g, images.new_tensor(0.587)), b_, images.new_tensor(0.114))
+    offset = torch.addcmul(bright * (1 - contr) * mean, gray, bright * contr * (1 - sat))  # B×1×H×W
+    return torch.addcmul(offset, images, bright * contr * sat).clamp_(0.0, 1.0)

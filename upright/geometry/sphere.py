@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import math
+import threading
 
 import torch
 import torch.nn.functional as F
@@ -81,8 +82,8 @@ def _grid(dirs: Tensor, out_shape: tuple[int, int], h: int, w: int) -> Tensor:
     lon, lat = _lon_lat(dirs[:, 0], dirs[:, 1], dirs[:, 2])
     # With align_corners=True, padded column j + 1 sits at gx = (j + 1)/(W + 1)·2 − 1, row i at i/(H − 1)·2 − 1.
     # Substituting j = (lon + π)/2π·W − 0.5 and i = (π/2 − lat)/π·H − 0.5, the offsets cancel:
-    gx = lon * (w / (math.pi * (w + 1)))
-    gy = lat * (-2 * h / (math.pi * (h - 1)))
+    gx = lon.mul_(w / (math.pi * (w + 1)))  # in place: big fresh CPU buffers cost page faults
+    gy = lat.mul_(-2 * h / (math.pi * (h - 1)))
     if gx.dtype in (torch.float32, torch.float64):
         grid = torch.view_as_real(torch.complex(gx, gy))  # interleaves ~10× faster than torch.stack on CPU
     else:
@@ -96,8 +97,31 @@ def _grid_sample_wrapped(erp: Tensor, grid: Tensor) -> Tensor:
         grid = grid.expand(erp.shape[0], *grid.shape[1:])
     # One wrapped column on each side makes interpolation continuous across the ±180° seam; `border`
     # padding then clamps latitude at the poles instead of wrapping it.
-    padded = torch.cat([erp[..., -1:], erp, erp[..., :1]], dim=-1)  # B×C×H×(W+2)
+    reuse = erp.device.type == "cpu" and not (torch.is_grad_enabled() and (erp.requires_grad or grid.requires_grad))
+    padded = _wrap_columns(erp, reuse_buffer=reuse)
     return F.grid_sample(padded, grid, mode="bilinear", padding_mode="border", align_corners=True)
+
+
+_PAD_BUFFERS = threading.local()  # per thread, so concurrent callers never share a buffer
+
+
+def _wrap_columns(erp: Tensor, reuse_buffer: bool = False) -> Tensor:
+    """``erp`` (B×C×H×W) with its last column prepended and first column appended: B×C×H×(W+2)."""
+    if not reuse_buffer:
+        return torch.cat([erp[..., -1:], erp, erp[..., :1]], dim=-1)
+    # Without autograd, reuse one buffer per shape: a fresh multi-MB CPU buffer costs more in page faults
+    # than the copy itself. grid_sample returns a new tensor, so the buffer is free again right after.
+    buffers: dict[tuple, Tensor] = _PAD_BUFFERS.__dict__.setdefault("by_shape", {})
+    key = (*erp.shape, erp.dtype)
+    buffer = buffers.get(key)
+    if buffer is None:
+        if len(buffers) >= 8:
+            buffers.clear()
+        buffer = buffers[key] = erp.new_empty(*erp.shape[:-1], erp.shape[-1] + 2)
+    buffer[..., 1:-1].copy_(erp)
+    buffer[..., :1].copy_(erp[..., -1:])
+    buffer[..., -1:].copy_(erp[..., :1])
+    return buffer
 
 
 def _sample(erp: Tensor, dirs: Tensor, out_shape: tuple[int, int]) -> Tensor:
