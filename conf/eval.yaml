@@ -22,3 +22,6 @@ seed: 100
 ckpt_path: null         # a checkpoint of train.py (required for method=network|hybrid)
 method: network         # network | vp | hybrid
 print_metrics: true
+classical:               # method=vp|hybrid (upright.classical)
+  window_deg: 10.0       # hybrid: search radius around the network's estimate
+  vp: {}                 # VPConfig overrides, e.g. {height: 512, inlier_deg: 1.5}

@@ -206,7 +206,9 @@ def test_official_lut_rejects_garbage():
 def split_list(tmp_path):
     from scipy.io import savemat
 
-    upright = smooth_panorama(32, 64)
+    from upright.synthetic import render
+
+    upright = torch.from_numpy(render(3, height=64, kind="indoor")).permute(2, 0, 1)[None].float() / 255
     rows = []
     for k, (pitch, roll) in enumerate([(12, -30), (-80, 45)]):
         up_dir, tilt_dir = tmp_path / "SUN" / "indoor_Up512", tmp_path / "SUN" / "indoor_R512"
@@ -215,7 +217,7 @@ def split_list(tmp_path):
         write_rgb(up_dir / f"pano{k}.jpg", to_uint8(upright))
         theirs = official_tilt(upright[0].permute(1, 2, 0).numpy().astype(np.float64), pitch, roll)
         write_rgb(tilt_dir / f"pano{k}.jpg", (theirs * 255 + 0.5).astype(np.uint8))
-        savemat(tmp_path / f"LUT_P{pitch}_R{roll}_Y0.mat", {"LUT": official_lut(pitch, roll, 32, 64)})
+        savemat(tmp_path / f"LUT_P{pitch}_R{roll}_Y0.mat", {"LUT": official_lut(pitch, roll, 64, 128)})
         rows.append(f"H:\\data\\SUN\\indoor_R512\\pano{k}.jpg H:\\data\\LUT_P{pitch}_R{roll}_Y0.mat {pitch} {roll}")
     path = tmp_path / "test_label.txt"
     path.write_text("\n".join(rows) + "\n")
@@ -225,14 +227,14 @@ def split_list(tmp_path):
 @pytest.mark.parametrize("mode", ["regenerate", "precomputed"])
 def test_split_list_modes(split_list, mode):
     dataset = SplitListPanoramas(
-        split_list, height=32, mode=mode, path_map={"H:\\data\\": str(split_list.parent) + "/"}
+        split_list, height=64, mode=mode, path_map={"H:\\data\\": str(split_list.parent) + "/"}
     )
     assert len(dataset) == 2
     item = dataset[1]
     assert item["angles"].tolist() == [-80.0, 45.0]
     assert item["source"].endswith("indoor_Up512/pano1.jpg")
     if mode == "precomputed":
-        torch.testing.assert_close(item["lut"], upright_lut(-80.0, 45.0, 32, 64)[0], atol=2e-3, rtol=0)
+        torch.testing.assert_close(item["lut"], upright_lut(-80.0, 45.0, 64, 128)[0], atol=2e-3, rtol=0)
         upright = item["upright"][None].float() / 255
         error = (item["erp"].float() / 255 - tilt(upright, -80.0, 45.0)[0]).abs()[:, 4:-4].mean()
         wrong = (item["erp"].float() / 255 - tilt(upright, 45.0, -80.0)[0]).abs()[:, 4:-4].mean()

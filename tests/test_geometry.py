@@ -11,10 +11,12 @@ from conftest import smooth_panorama
 
 from upright.geometry import (
     correct,
+    correct_bands,
     cube_to_erp,
     directions_to_pixels,
     erp_directions,
     erp_to_cube,
+    lut_rotation,
     rotation_matrix,
     rotation_to_angles,
     sample_directions,
@@ -207,3 +209,19 @@ def test_gradients_reach_pitch_and_roll():
     assert torch.autograd.gradcheck(lambda a: upright_lut(a[:1], a[1:], 4, 8), (angles,))
     image = image.clone().requires_grad_()
     assert torch.autograd.gradcheck(lambda x: tilt(x, 17.0, -23.0), (image,))
+
+
+def test_lut_rotation_inverts_upright_lut_and_projects_noise():
+    pitch, roll = torch.tensor([12.0, -70.0, 89.0]), torch.tensor([33.0, 80.0, -5.0])
+    lut = upright_lut(pitch, roll, 32, 64)
+    torch.testing.assert_close(lut_rotation(lut), rotation_matrix(pitch, roll), atol=1e-5, rtol=0)
+    noisy = lut + 0.05 * torch.randn(lut.shape, generator=torch.Generator().manual_seed(0))
+    angles = rotation_to_angles(lut_rotation(noisy))
+    assert (angles - torch.stack([pitch, roll], 1)).abs().max() < 0.5
+
+
+def test_correct_bands_cover_the_image_in_order():
+    tilted = tilt(smooth_panorama(32, 64), 10.0, 20.0)
+    bands = list(correct_bands(tilted, 10.0, 20.0, max_pixels=64 * 5))
+    assert [(r0, r1) for r0, r1, _ in bands] == [(r, min(32, r + 5)) for r in range(0, 32, 5)]
+    torch.testing.assert_close(torch.cat([b for _, _, b in bands], dim=2), correct(tilted, 10.0, 20.0))

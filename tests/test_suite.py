@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 import subprocess
@@ -186,3 +187,60 @@ def test_default_job_is_the_cpu_angle_job():
     assert (net.preset, net.variant.value, net.angle_head.value, cfg.data.height) == ("small", "angle_only", "up", 64)
     assert cfg.data.test.length == 1000 and (cfg.tilts.max_pitch, cfg.tilts.max_roll) == (90, 90)
     assert cfg.model.loss.angle_loss.value == "chord"
+
+
+FDR_CASES = [f"experiment={name}" for name in ("sun360_imp", "sun360_exp", "m3d_imp", "m3d_exp", "synthetic_cpu")]
+FDR_CASES += [f"ablation={table} {group}={row}" for table, (group, rows) in sorted(TABLES.items()) for row in rows]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", FDR_CASES)
+def test_fast_dev_run_of_every_experiment_and_ablation_row(case, tmp_path):
+    """Every experiment and every table row builds and runs one batch with the tiny preset (in-process)."""
+    from upright.cli.train import run
+
+    cfg = into(compose_cfg(overrides=[*case.split(), "debug=fdr", "hydra.mode=RUN"]), tmp_path)
+    metrics = run(cfg)
+    assert metrics and all(v == v for v in metrics.values())  # no NaN
+    assert json.loads((tmp_path / "metrics.json").read_text())
+
+
+@pytest.mark.slow
+def test_limited_run_resumes_and_logs_to_wandb_offline(tmp_path):
+    from upright.cli.train import run
+
+    overrides = ["debug=limit", "logger=wandb", "task=joint", "branches=full"]
+    first = into(compose_cfg(overrides=overrides), tmp_path / "first")
+    run(first)
+    last = tmp_path / "first" / "checkpoints" / "last.ckpt"
+    first_state = torch.load(last, weights_only=True)
+    assert first_state["global_step"] == 6  # 2 epochs × 3 batches
+    assert any((tmp_path / "first" / "wandb").rglob("offline-run-*")), "W&B offline run inside the run dir"
+    resumed = into(
+        compose_cfg(overrides=[*overrides, f"ckpt_path={last}", "trainer.max_epochs=3"]), tmp_path / "second"
+    )
+    run(resumed)
+    state = torch.load(tmp_path / "second" / "checkpoints" / "last.ckpt", weights_only=True)
+    assert state["global_step"] == 9
+    with (tmp_path / "second" / "csv" / "metrics.csv").open() as handle:
+        steps = [int(row["step"]) for row in csv.DictReader(handle)]
+    assert min(steps) == 6, "the resumed run starts at step 6: it trains only the third epoch"
+
+
+@pytest.mark.slow
+def test_eval_training_free_and_hybrid_methods_on_the_same_tilts(trained_run, tmp_path):
+    from upright.cli.evaluate import run as evaluate
+
+    run_dir, _, _ = trained_run
+    ckpt = str(run_dir / "checkpoints" / "last.ckpt")
+    base = ["data.height=128", "data.test.length=3", "data.test.kind=indoor", "data.eval_batch_size=3"]
+    vp = evaluate(into(compose_cfg("eval", overrides=[*base, "method=vp"]), tmp_path / "vp"))
+    hybrid = evaluate(
+        into(compose_cfg("eval", overrides=[*base, "method=hybrid", f"ckpt_path={ckpt}"]), tmp_path / "h")
+    )
+    assert 0.0 <= vp["test/coverage"] <= 1.0 and hybrid["test/coverage"] == 1.0 and "test/fallback" in hybrid
+    assert (tmp_path / "vp" / "tilts_test.csv").read_text() == (tmp_path / "h" / "tilts_test.csv").read_text()
+    if vp["test/coverage"] > 0:
+        assert "test/up/median" in vp and (tmp_path / "vp" / "predictions_test.csv").is_file()
+    with pytest.raises(ValueError, match="needs ckpt_path"):
+        evaluate(into(compose_cfg("eval", overrides=[*base, "method=hybrid"]), tmp_path / "x"))

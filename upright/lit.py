@@ -24,6 +24,27 @@ from upright.models import build_network
 
 log = logging.getLogger(__name__)
 SPLITS = ("val", "test")
+PREDICTION_FIELDS = ("index", "source", "gt_pitch", "gt_roll", "pred_pitch", "pred_roll", "angle_error", "up_error")
+
+
+def write_predictions(path: str | Path, samples: list[tuple[int, str]], per_sample: Mapping[str, Tensor]) -> Path:
+    """Per-sample test predictions (degrees) as CSV, for plots and for comparing methods on the same tilts.
+
+    ``samples``: (index, source) of every scored sample, in the order of ``per_sample`` (see
+    :meth:`upright.metrics.AngleMetrics.per_sample`); a sample without prediction (declined) has no row.
+    """
+    import csv
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    pred, target = per_sample["pred"].tolist(), per_sample["target"].tolist()
+    angle, up = per_sample["angle"].tolist(), per_sample["up"].tolist()
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(PREDICTION_FIELDS)
+        for (index, source), p, t, a, u in zip(samples, pred, target, angle, up, strict=True):
+            writer.writerow([index, source, *(f"{v:.4f}" for v in (*t, *p, a, u))])
+    return path
 
 
 def plain(value: Any) -> Any:
@@ -42,6 +63,14 @@ def plain(value: Any) -> Any:
     if isinstance(value, list | tuple):
         return [plain(v) for v in value]
     return value
+
+
+def sample_ids(batch: Mapping[str, Any]) -> list[tuple[int, str]]:
+    """(index, source) of every sample of a collated batch (missing keys give -1 / "")."""
+    n = batch["erp"].shape[0]
+    indices = batch.get("index", [-1] * n)
+    indices = indices.tolist() if isinstance(indices, Tensor) else list(indices)
+    return list(zip(indices, batch.get("source", [""] * n), strict=True))
 
 
 class UprightSystem(L.LightningModule):
@@ -131,6 +160,8 @@ class UprightSystem(L.LightningModule):
         self.log(f"{split}/loss", terms["total"], prog_bar=split == "val", batch_size=size)
         if "angles" in outputs:
             self.angle_metrics[split].update(outputs["angles"].float(), batch["angles"])
+            if split == "test":
+                self._test_samples += sample_ids(batch)
         generated = self.upright_image(batch["erp"], outputs)
         if "lut" in outputs:
             self.image_metrics[split].update(generated, batch["upright"])
@@ -153,7 +184,14 @@ class UprightSystem(L.LightningModule):
     def on_validation_epoch_end(self) -> None:
         self._log_metrics("val")
 
+    def on_test_epoch_start(self) -> None:
+        self._test_samples: list[tuple[int, str]] = []
+
     def on_test_epoch_end(self) -> None:
+        metric = self.angle_metrics["test"]
+        if metric.update_count and self.trainer is not None and self.trainer.is_global_zero:
+            path = Path(self.trainer.default_root_dir) / "predictions_test.csv"
+            write_predictions(path, self._test_samples, metric.per_sample())
         self._log_metrics("test")
 
     def _log_metrics(self, split: str) -> None:

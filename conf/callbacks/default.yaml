@@ -13,3 +13,5 @@ progress_bar:
 lr_monitor:
   _target_: lightning.pytorch.callbacks.LearningRateMonitor
   logging_interval: epoch
+elapsed_time:
+  _target_: upright.callbacks.ElapsedTime

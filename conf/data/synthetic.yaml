@@ -21,16 +21,19 @@ train:
   _partial_: true
   length: 4000          # distinct training scenes (fresh tilts every epoch)
   seed: 0
+  kind: null          # null = mixed (60% indoor, 30% outdoor, 10% sparse) | indoor | outdoor | sparse
   cache: true
 val:
   _target_: upright.data.SyntheticPanoramas
   _partial_: true
   length: 200
   seed: 1000
+  kind: null
   cache: true
 test:
   _target_: upright.data.SyntheticPanoramas
   _partial_: true
   length: 1000
   seed: 2000
+  kind: null
   cache: true

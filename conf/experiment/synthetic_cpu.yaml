@@ -1,9 +1,9 @@
 # @package _global_
 # The default job (python train.py): the `small` preset's ConvNeXt angle path with the up-vector head,
-# trained on the embedded synthetic panoramas at 64×128 on CPU in under 15 minutes, then tested on 1,000
-# held-out synthetic panoramas with deterministic tilts over ±90°.
+# trained on the embedded synthetic panoramas at 64×128 on CPU within a 13-minute training budget (under 15
+# minutes in all), then tested on 1,000 held-out synthetic panoramas with deterministic tilts over ±90°.
 # Why angle-only: on 2 CPU cores the full dual-branch small model trains at ~10–20 samples/s, far too few
-# in 15 minutes; the angle path trains at ~200/s. For the joint model use task=joint branches=full.
+# in 15 minutes; the angle path trains at ~170/s. For the joint model use task=joint branches=full.
 defaults:
   - override /data: synthetic
   - override /model: small
@@ -23,11 +23,14 @@ model:
     _target_: torch.optim.AdamW
     lr: 2.0e-3
     weight_decay: 0.05
-  scheduler:
-    _target_: torch.optim.lr_scheduler.CosineAnnealingLR
-    T_max: ${trainer.max_epochs}
-    eta_min: 1.0e-5
+  scheduler: null           # callbacks.cosine_to_end anneals over the time budget instead
 trainer:
-  max_epochs: 30
-  max_time: "00:00:12:00"   # a slower machine stops early rather than overrun the 15-minute budget
+  max_epochs: 1000
+  max_time: "00:00:13:00"   # the budget: a slower machine trains less rather than overrun 15 minutes in all
+  check_val_every_n_epoch: 2
+callbacks:
+  cosine_to_end:            # cosine decay over the wall-clock budget (fully annealed however fast the machine)
+    _target_: upright.callbacks.CosineToEnd
+    warmup: 0.03
+    min_lr_ratio: 0.01
 task_name: synthetic_cpu

@@ -9,9 +9,10 @@ from omegaconf import DictConfig
 
 from upright.cli.train import finish_loggers, instantiate_dict, numeric_metrics, prepare_run_dir, print_metrics
 from upright.cli.train import write_metrics as _write_metrics
+from upright.lit import plain
 
 log = logging.getLogger(__name__)
-METHODS = ("network",)
+METHODS = ("network", "vp", "hybrid")
 
 
 def load_system(ckpt_path: str | Path, map_location: str = "cpu"):
@@ -31,19 +32,25 @@ def run(cfg: DictConfig) -> dict[str, float]:
 
     if cfg.method not in METHODS:
         raise ValueError(f"method={cfg.method!r}: choose one of {METHODS}")
-    if cfg.get("ckpt_path") is None:
-        raise ValueError("method=network needs ckpt_path=PATH (a checkpoint written by train.py)")
+    if cfg.method != "vp" and cfg.get("ckpt_path") is None:
+        raise ValueError(f"method={cfg.method} needs ckpt_path=PATH (a checkpoint written by train.py)")
     L.seed_everything(cfg.seed, workers=True)
     output_dir = prepare_run_dir(cfg)
-    model = load_system(cfg.ckpt_path)
-    data_cfg = cfg.data
-    if data_cfg.height != model.hparams.network.get("img_height", data_cfg.height):
-        log.warning(
-            "data.height=%s differs from the checkpoint's input height %s",
-            data_cfg.height,
-            model.hparams.network.get("img_height"),
-        )
-    data = instantiate(data_cfg, manifest_dir=str(output_dir), train=None, val=None)
+    network = load_system(cfg.ckpt_path) if cfg.method != "vp" else None
+    if cfg.method == "network":
+        expected = network.hparams.network.get("img_height")
+        if expected is not None and cfg.data.height != expected:
+            raise ValueError(
+                f"data.height={cfg.data.height} but {cfg.ckpt_path} was trained at img_height={expected}: "
+                f"set data.height={expected}"
+            )
+    if cfg.method == "network":
+        model = network
+    else:
+        from upright.classical.system import LineMethodSystem
+
+        model = LineMethodSystem(cfg.method, prior=network, **plain(cfg.get("classical") or {}))
+    data = instantiate(cfg.data, manifest_dir=str(output_dir), train=None, val=None)
     loggers = instantiate_dict(cfg.get("logger"))
     trainer = instantiate(cfg.trainer, logger=loggers or False, callbacks=[])
     metrics: dict[str, float] = {}

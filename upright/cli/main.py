@@ -1,4 +1,8 @@
-"""The ``upright`` console script: ``upright benchmark …`` and the other sub-commands."""
+"""The ``upright`` console script: ``upright predict …``, ``upright export …``, ``upright benchmark …``.
+
+Exit codes: 0 success; ``predict`` returns 1 when any input failed (see its predictions.jsonl); 2 for usage
+errors (no sub-command, bad options, a missing checkpoint).
+"""
 
 from __future__ import annotations
 
@@ -11,7 +15,28 @@ BENCHMARKS = {
     "synthetic": "upright.benchmarks.synthetic",
     "model": "upright.benchmarks.model",
     "classical": "upright.benchmarks.classical",
+    "runtime": "upright.benchmarks.runtime",
 }
+# Sub-commands other than ``benchmark``: name → module with ``add_arguments(parser)`` and ``run(args)``.
+COMMANDS = {
+    "predict": "upright.cli.predict",
+    "export": "upright.cli.export",
+    "report": "upright.report.cli",
+}
+
+
+def _command_parsers(subparsers: argparse._SubParsersAction) -> None:
+    for name, module in COMMANDS.items():
+        command = importlib.import_module(module)
+        doc = (command.__doc__ or "").strip()
+        sub = subparsers.add_parser(
+            name,
+            help=doc.splitlines()[0] if doc else None,
+            description=doc,
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
+        command.add_arguments(sub)
+        sub.set_defaults(run=command.run)
 
 
 def _benchmark_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -30,6 +55,7 @@ def _benchmark_parser(subparsers: argparse._SubParsersAction) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="upright", description="Upright panorama correction suite.")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    _command_parsers(subparsers)
     _benchmark_parser(subparsers)
     return parser
 

@@ -86,7 +86,7 @@ def finish_loggers(loggers: list[Any], failed: bool) -> None:
 def print_metrics(metrics: Mapping[str, float], prefix: str = "test") -> None:
     """A compact table of the headline metrics of one split."""
     keys = [
-        f"{prefix}/up/acc@5", f"{prefix}/up/median", f"{prefix}/up/mean",
+        f"{prefix}/coverage", f"{prefix}/up/acc@2", f"{prefix}/up/acc@5", f"{prefix}/up/median", f"{prefix}/up/mean",
         f"{prefix}/angle/acc@1", f"{prefix}/angle/acc@2", f"{prefix}/angle/acc@5", f"{prefix}/angle/acc@12",
         f"{prefix}/angle/median", f"{prefix}/angle@±60/acc@5", f"{prefix}/angle@±60/median",
         f"{prefix}/up@±60/median", f"{prefix}/image/psnr", f"{prefix}/image/ssim", f"{prefix}/image/nrmse",

@@ -25,8 +25,10 @@ from upright.geometry.rotation import (
 )
 from upright.geometry.sphere import (
     correct,
+    correct_bands,
     directions_to_pixels,
     erp_directions,
+    lut_rotation,
     sample_directions,
     tilt,
     upright_lut,
@@ -34,11 +36,13 @@ from upright.geometry.sphere import (
 
 __all__ = [
     "correct",
+    "correct_bands",
     "cube_face_directions",
     "cube_to_erp",
     "directions_to_pixels",
     "erp_directions",
     "erp_to_cube",
+    "lut_rotation",
     "rotation_matrix",
     "rotation_to_angles",
     "sample_directions",

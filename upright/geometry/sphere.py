@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import math
 import threading
+from collections.abc import Iterator
 
 import torch
 import torch.nn.functional as F
@@ -23,14 +24,17 @@ def _device(device: torch.device | str | None) -> torch.device:
 
 
 def _row_directions(h: int, w: int, row0: int, row1: int, device: torch.device, dtype: torch.dtype) -> Tensor:
-    """Directions of rows [row0, row1) of an h×w ERP, ``(row1−row0)×w×3`` (computed in float64)."""
+    """Directions of rows [row0, row1) of an h×w ERP, ``(row1−row0)×w×3``.
+
+    The trigonometry is float64 on the 1-D axes; only the outer products are materialised, in ``dtype``.
+    """
     i = torch.arange(row0, row1, device=device, dtype=torch.float64)
     j = torch.arange(w, device=device, dtype=torch.float64)
     lat = math.pi / 2 - (i + 0.5) / h * math.pi  # rows
     lon = (j + 0.5) / w * (2 * math.pi) - math.pi  # columns
-    lat, lon = torch.meshgrid(lat, lon, indexing="ij")
-    d = torch.stack([torch.cos(lat) * torch.cos(lon), torch.cos(lat) * torch.sin(lon), torch.sin(lat)], -1)
-    return d.to(dtype)
+    cos_lat, sin_lat = torch.cos(lat).to(dtype)[:, None], torch.sin(lat).to(dtype)[:, None]
+    cos_lon, sin_lon = torch.cos(lon).to(dtype)[None, :], torch.sin(lon).to(dtype)[None, :]
+    return torch.stack([cos_lat * cos_lon, cos_lat * sin_lon, sin_lat.expand(-1, w)], -1)
 
 
 @functools.lru_cache(maxsize=32)
@@ -97,11 +101,13 @@ def _grid_sample_wrapped(erp: Tensor, grid: Tensor) -> Tensor:
         grid = grid.expand(erp.shape[0], *grid.shape[1:])
     # One wrapped column on each side makes interpolation continuous across the ±180° seam; `border`
     # padding then clamps latitude at the poles instead of wrapping it.
-    reuse = erp.device.type == "cpu" and not (torch.is_grad_enabled() and (erp.requires_grad or grid.requires_grad))
+    autograd = torch.is_grad_enabled() and (erp.requires_grad or grid.requires_grad)
+    reuse = erp.device.type == "cpu" and not autograd and erp.numel() <= _MAX_REUSED_ELEMENTS
     padded = _wrap_columns(erp, reuse_buffer=reuse)
     return F.grid_sample(padded, grid, mode="bilinear", padding_mode="border", align_corners=True)
 
 
+_MAX_REUSED_ELEMENTS = 1 << 25  # keep at most ~128 MB per cached buffer (a batch of 8 at 1024×2048)
 _PAD_BUFFERS = threading.local()  # per thread, so concurrent callers never share a buffer
 
 
@@ -190,6 +196,29 @@ def upright_lut(
     return (rotation @ d).reshape(-1, 3, h, w)
 
 
+def correct_bands(
+    tilted: Tensor,
+    pitch: Angle,
+    roll: Angle,
+    size: tuple[int, int] | None = None,
+    *,
+    max_pixels: int = MAX_PIXELS_PER_BAND,
+) -> Iterator[tuple[int, int, Tensor]]:
+    """:func:`correct` in row bands: yields ``(row0, row1, B×C×(row1−row0)×w)`` with at most ``max_pixels``
+    output pixels per band, so that callers can consume (e.g. quantise and write) each band at once."""
+    _, _, height, width = tilted.shape
+    h, w = size if size is not None else (height, width)
+    rotation = _rotations_for(tilted, pitch, roll)  # B×3×3
+    rows_per_band = max(1, max_pixels // max(w, 1))
+    for row0 in range(0, h, rows_per_band):
+        row1 = min(h, row0 + rows_per_band)
+        if row0 == 0 and row1 == h:
+            d = _cached_directions_cf(h, w, tilted.device, tilted.dtype)
+        else:
+            d = _row_directions(h, w, row0, row1, tilted.device, tilted.dtype).reshape(-1, 3).T
+        yield row0, row1, _sample(tilted, rotation @ d, (row1 - row0, w))  # sample at R·d
+
+
 def correct(
     tilted: Tensor,
     pitch: Angle,
@@ -201,18 +230,23 @@ def correct(
     """Angle compensation: the upright image ``upright(d) = tilted(R·d)``, at any resolution.
 
     ``tilted``: B×C×H×W; ``size``: output (h, w), default (H, W). Differentiable w.r.t. the image and the
-    angles. Outputs above ``max_pixels`` are computed in row bands to bound memory.
+    angles. Outputs above ``max_pixels`` are computed in row bands (:func:`correct_bands`) to bound memory.
     """
-    b, _, height, width = tilted.shape
-    h, w = size if size is not None else (height, width)
-    rotation = _rotations_for(tilted, pitch, roll)  # B×3×3
-    rows_per_band = max(1, max_pixels // max(w, 1))
-    bands = []
-    for row0 in range(0, h, rows_per_band):
-        row1 = min(h, row0 + rows_per_band)
-        if row0 == 0 and row1 == h:
-            d = _cached_directions_cf(h, w, tilted.device, tilted.dtype)
-        else:
-            d = _row_directions(h, w, row0, row1, tilted.device, tilted.dtype).reshape(-1, 3).T
-        bands.append(_sample(tilted, rotation @ d, (row1 - row0, w)))  # sample at R·d
+    bands = [band for _, _, band in correct_bands(tilted, pitch, roll, size, max_pixels=max_pixels)]
     return bands[0] if len(bands) == 1 else torch.cat(bands, dim=2)
+
+
+def lut_rotation(lut: Tensor) -> Tensor:
+    """The rotation R (B×3×3) best fitting a LUT (B×3×H×W ≈ R·d): area-weighted orthogonal Procrustes.
+
+    Inverts :func:`upright_lut` exactly for a rotation LUT and projects a predicted (noisy) LUT onto the
+    nearest rotation, weighting each pixel by its solid angle (cos lat).
+    """
+    b, _, h, w = lut.shape
+    d = _cached_directions_cf(h, w, lut.device, lut.dtype)  # 3×N
+    weight = torch.sqrt(d[0] ** 2 + d[1] ** 2)  # cos(lat)
+    m = (lut.reshape(b, 3, -1) * weight) @ d.T  # Σ w · lut · dᵀ, B×3×3
+    u, _, vh = torch.linalg.svd(m)
+    sign = torch.sign(torch.linalg.det(u @ vh))
+    u = torch.cat([u[..., :2], u[..., 2:] * sign[:, None, None]], dim=-1)
+    return u @ vh

@@ -9,6 +9,7 @@ final norm. The outputs after the ``taps`` blocks (1-based; the code's 4, 6, 8, 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import torch
@@ -31,7 +32,7 @@ def patchify(cube: Tensor, patch: int) -> Tensor:
 def unpatchify(tokens: Tensor, patch: int, faces: int = 6) -> Tensor:
     """Inverse of :func:`patchify`: B×(6·g·g)×(p·p·C) → B×6×C×(g·p)×(g·p)."""
     b, t, d = tokens.shape
-    g = round((t // faces) ** 0.5)
+    g = math.isqrt(int(t) // faces)  # int(): shapes are tensors while tracing for ONNX
     c = d // (patch * patch)
     if faces * g * g != t or c * patch * patch != d:
         raise ValueError(f"unpatchify: cannot split {t} tokens of {d} values into {faces} faces of {patch}² patches")

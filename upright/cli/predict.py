@@ -1,0 +1,313 @@
+"""``upright predict INPUT... --out DIR``: correct tilted panoramas with a checkpoint or the training-free method.
+
+    upright predict tilted/ shots/*.jpg --out upright_out --ckpt outputs/.../checkpoints/last.ckpt
+    upright predict pano.png --out out --method vp               # training-free, no checkpoint
+    upright predict pano.png --out out --ckpt last.ckpt --method hybrid --mode angle
+
+INPUTs are files, folders (searched recursively) and glob patterns (quoted, ``**`` allowed). For every input
+``<stem>_upright.<ext>`` is written under DIR (files found in a folder keep their sub-folder), and one JSON
+line per input to ``DIR/predictions.jsonl``: ``{"file", "pitch", "roll", "rotation" (3×3), "up", "seconds"}`` or
+``{"file", "error"}``.
+
+- ``--mode angle`` (default): the network sees the image resized (area interpolation) to its input size; the
+  ORIGINAL image is corrected by angle compensation at its full resolution. ``--mode lut``: the network's
+  generated upright panorama at the network's resolution.
+- The extension is kept (JPEG quality 95); formats OpenCV cannot write as 8-bit (``.exr``, ``.hdr``, ``.pfm``)
+  are written as ``.png``. Grayscale, RGBA, CMYK and 16-bit inputs are converted to 8-bit RGB: the output is
+  8-bit RGB.
+- Inputs are never written into or over: an ``--out`` that equals an input folder is refused.
+- A bad file (unreadable, corrupt, empty, not 2:1, too small, declined by ``vp``) gets an error line naming the
+  file and the problem; the others are still processed.
+
+Exit code: 0 when every input succeeded, 1 when at least one failed (see predictions.jsonl), 2 for a usage
+error (bad options, missing checkpoint, refused --out).
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from upright.data.io import IMAGE_SUFFIXES, PanoramaError, check_panorama_shape, read_rgb
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+# OpenCV writes these only as float images; the 8-bit upright result goes to PNG instead.
+WRITE_AS = {".exr": ".png", ".hdr": ".png", ".pfm": ".png"}
+WRITABLE = {".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff", ".webp"}
+JPEG_QUALITY = 95
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``upright predict``'s options to ``parser``."""
+    parser.add_argument("inputs", nargs="+", metavar="INPUT", help="image files, folders (recursive) or globs")
+    parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created)")
+    parser.add_argument("--ckpt", type=Path, default=None, metavar="PATH", help="checkpoint written by train.py")
+    parser.add_argument(
+        "--method",
+        choices=("network", "vp", "hybrid"),
+        default=None,
+        help="network (default with --ckpt), vp (training-free lines, default without --ckpt) or hybrid "
+        "(network prior refined by the lines near it; needs --ckpt)",
+    )
+    parser.add_argument(
+        "--mode",
+        choices=("angle", "lut"),
+        default="angle",
+        help="angle: correct the original at full resolution by the estimated angles (default); "
+        "lut: the network's generated upright panorama at its resolution",
+    )
+    parser.add_argument("--device", default="auto", help="auto (cuda if available), cpu, cuda, cuda:1, ...")
+    parser.add_argument("--batch-size", type=int, default=4, help="images per network forward (default 4)")
+    parser.add_argument("--window-deg", type=float, default=10.0, help="hybrid search radius, degrees")
+    parser.add_argument("--no-images", action="store_true", help="only write predictions.jsonl")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar or summary (errors still on stderr)")
+
+
+def _is_glob(text: str) -> bool:
+    return any(c in text for c in "*?[")
+
+
+def _same(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve()
+    except OSError:
+        return False
+
+
+def collect_inputs(inputs: list[str], out: Path) -> tuple[list[tuple[Path, Path]], list[dict[str, Any]]]:
+    """(file, relative output base) pairs and error records of INPUT arguments.
+
+    Folders are searched recursively (files under ``out`` skipped, so re-runs do not pick up results); the
+    relative base keeps a file's sub-folder under a folder input. Refuses (ValueError) an ``out`` that is an
+    input folder or an existing file.
+    """
+    out_resolved = out.expanduser().resolve()
+    if out_resolved.is_file():
+        raise ValueError(f"--out {out}: is an existing file, not a folder")
+    files: list[tuple[Path, Path]] = []
+    errors: list[dict[str, Any]] = []
+    for text in inputs:
+        path = Path(text).expanduser()
+        if path.is_dir():
+            if _same(path, out_resolved):
+                message = f"--out {out}: is the input folder {text}; choose another (inputs are never written to)"
+                raise ValueError(message)
+            found = sorted(
+                p
+                for p in path.rglob("*")
+                if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file() and out_resolved not in p.resolve().parents
+            )
+            if not found:
+                errors.append({"file": text, "error": f"{text}: folder holds no images ({', '.join(IMAGE_SUFFIXES)})"})
+            files += [(p, p.relative_to(path).with_suffix("")) for p in found]
+        elif path.exists():
+            files.append((path, Path(path.stem)))
+        elif _is_glob(text):
+            matches = sorted(Path(p) for p in glob.glob(str(path), recursive=True) if Path(p).is_file())
+            if not matches:
+                errors.append({"file": text, "error": f"{text}: pattern matches no files"})
+            files += [(p, Path(p.stem)) for p in matches]
+        else:
+            errors.append({"file": text, "error": f"{text}: no such file or folder"})
+    # One entry per distinct file, in order.
+    seen: set[Path] = set()
+    unique = []
+    for file, base in files:
+        key = file.resolve()
+        if key not in seen:
+            seen.add(key)
+            unique.append((file, base))
+    return unique, errors
+
+
+def output_path(out: Path, file: Path, base: Path, taken: set[Path], inputs: set[Path]) -> Path:
+    """``out/<base>_upright.<ext>``, unique among ``taken`` and never one of the ``inputs``."""
+    suffix = file.suffix.lower()
+    suffix = WRITE_AS.get(suffix, suffix if suffix in WRITABLE else ".png")
+    stem = f"{base.name}_upright"
+    parent = out / base.parent
+    candidate = parent / f"{stem}{suffix}"
+    k = 1
+    while candidate.resolve() in taken or candidate.resolve() in inputs:
+        candidate = parent / f"{stem}_{k}{suffix}"
+        k += 1
+    taken.add(candidate.resolve())
+    return candidate
+
+
+def write_image(path: Path, image: np.ndarray) -> None:
+    """Write uint8 RGB ``image`` with OpenCV (JPEG quality 95), keeping the extension; non-ASCII paths work."""
+    params = [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY] if path.suffix.lower() in (".jpg", ".jpeg") else []
+    ok, data = cv2.imencode(path.suffix, cv2.cvtColor(image, cv2.COLOR_RGB2BGR), params)
+    if not ok:
+        raise PanoramaError(f"{path}: OpenCV cannot encode {path.suffix} images")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    data.tofile(str(path))
+
+
+class _Progress:
+    """A rich progress bar on stderr (nothing with ``quiet``)."""
+
+    def __init__(self, total: int, quiet: bool) -> None:
+        self.bar = None
+        if not quiet and total:
+            from rich.console import Console
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+            self.bar = Progress(
+                TextColumn("predict"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TimeRemainingColumn(),
+                TextColumn("{task.fields[name]}"),
+                console=Console(stderr=True),
+                transient=False,
+            )
+            self.task = self.bar.add_task("predict", total=total, name="")
+            self.bar.start()
+
+    def advance(self, name: str) -> None:
+        if self.bar is not None:
+            self.bar.update(self.task, advance=1, name=name)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+
+
+def _error(message: str) -> None:
+    print(f"upright predict: {message}", file=sys.stderr, flush=True)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Predict every input; write images and predictions.jsonl; return the exit code (0: all succeeded)."""
+    from upright.api import Corrector, DeclinedError
+
+    method = args.method or ("network" if args.ckpt is not None else "vp")
+    if method != "vp" and args.ckpt is None:
+        _error(f"--method {method} needs --ckpt PATH (a checkpoint written by train.py)")
+        return EXIT_USAGE
+    if args.batch_size < 1:
+        _error(f"--batch-size must be at least 1, got {args.batch_size}")
+        return EXIT_USAGE
+    out: Path = args.out.expanduser()
+    try:
+        files, records = collect_inputs(args.inputs, out)
+        if method == "vp":
+            corrector = Corrector.vp(device=args.device, mode=args.mode)
+        else:
+            corrector = Corrector.from_checkpoint(
+                args.ckpt, device=args.device, method=method, mode=args.mode, window_deg=args.window_deg
+            )
+    except (ValueError, FileNotFoundError) as error:
+        _error(str(error))
+        return EXIT_USAGE
+    out.mkdir(parents=True, exist_ok=True)
+    inputs = {file.resolve() for file, _ in files}
+    taken: set[Path] = set()
+    failed = len(records)
+    for record in records:
+        _error(record["error"])
+    progress = _Progress(len(files), args.quiet)
+    with (out / "predictions.jsonl").open("w", encoding="utf-8") as jsonl:
+        for record in records:
+            jsonl.write(json.dumps(record, ensure_ascii=False) + "\n")
+        try:
+            for start in range(0, len(files), args.batch_size):
+                chunk = files[start : start + args.batch_size]
+                for record in _predict_chunk(corrector, chunk, out, taken, inputs, not args.no_images, DeclinedError):
+                    jsonl.write(json.dumps(record, ensure_ascii=False) + "\n")
+                    jsonl.flush()
+                    if "error" in record:
+                        failed += 1
+                        _error(record["error"])
+                    progress.advance(Path(record["file"]).name)
+        finally:
+            progress.close()
+    total = len(files) + len(records)
+    if not args.quiet:
+        print(
+            f"upright predict: {total - failed}/{total} succeeded ({method}, mode={args.mode}, {corrector.device}); "
+            f"wrote {out / 'predictions.jsonl'}",
+            file=sys.stderr,
+        )
+    return EXIT_OK if failed == 0 and total > 0 else EXIT_FAILED
+
+
+def _predict_chunk(
+    corrector: Any,
+    chunk: list[tuple[Path, Path]],
+    out: Path,
+    taken: set[Path],
+    inputs: set[Path],
+    write: bool,
+    declined: type[Exception],
+) -> list[dict[str, Any]]:
+    """Records of one batch: read each file (errors per file), one network forward, correct and write each."""
+    records: list[dict[str, Any] | None] = [None] * len(chunk)
+    images, where, seconds = [], [], []
+    for k, (file, _) in enumerate(chunk):
+        t0 = time.perf_counter()
+        try:
+            image = read_rgb(file)
+            check_panorama_shape(file, image.shape[0], image.shape[1])
+        except PanoramaError as error:
+            records[k] = {"file": str(file), "error": str(error)}
+            continue
+        except (OSError, cv2.error, MemoryError) as error:
+            records[k] = {"file": str(file), "error": f"{file}: cannot read ({type(error).__name__}: {error})"}
+            continue
+        images.append(image)
+        where.append(k)
+        seconds.append(time.perf_counter() - t0)
+    if images:
+        t0 = time.perf_counter()
+        errors: list[Exception | None] = []
+        try:
+            estimates = corrector.estimate(images, errors=errors)
+        except (RuntimeError, ValueError) as error:  # e.g. out of memory for this batch: report, go on
+            for k in where:
+                records[k] = {"file": str(chunk[k][0]), "error": f"{chunk[k][0]}: {type(error).__name__}: {error}"}
+            return [r for r in records if r is not None]
+        shared = (time.perf_counter() - t0) / len(images)
+        for image, k, read_s, estimate, error in zip(images, where, seconds, estimates, errors, strict=True):
+            file, base = chunk[k]
+            if error is not None:
+                records[k] = {"file": str(file), "error": f"{file}: {error}"}
+                continue
+            t1 = time.perf_counter()
+            try:
+                prediction = corrector.finish(image, *estimate, return_image=write)
+                record = prediction.to_json()
+                if write:
+                    target = output_path(out, file, base, taken, inputs)
+                    write_image(target, prediction.image)
+                    record["output"] = str(target)
+            except (RuntimeError, ValueError, OSError, cv2.error) as failure:
+                records[k] = {"file": str(file), "error": f"{file}: {type(failure).__name__}: {failure}"}
+                continue
+            record["file"] = str(file)
+            record["seconds"] = round(read_s + shared + time.perf_counter() - t1, 4)
+            records[k] = record
+    return [r for r in records if r is not None]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m upright.cli.predict``."""
+    parser = argparse.ArgumentParser(
+        prog="upright predict", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    add_arguments(parser)
+    return run(parser.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
