@@ -1,6 +1,6 @@
 # @package _global_
 # The default job (python train.py): the `small` preset's ConvNeXt angle path with the up-vector head,
-# trained on the embedded synthetic panoramas at 64×128 on CPU within a 13-minute training budget (under 15
+# trained on the embedded synthetic panoramas at 64×128 on CPU within a 13¾-minute training budget (under 15
 # minutes in all), then tested on 1,000 held-out synthetic panoramas with deterministic tilts over ±90°.
 # Why angle-only: on 2 CPU cores the full dual-branch small model trains at ~10–20 samples/s, far too few
 # in 15 minutes; the angle path trains at ~170/s. For the joint model use task=joint branches=full.
@@ -26,7 +26,7 @@ model:
   scheduler: null           # callbacks.cosine_to_end anneals over the time budget instead
 trainer:
   max_epochs: 1000
-  max_time: "00:00:13:00"   # the budget: a slower machine trains less rather than overrun 15 minutes in all
+  max_time: "00:00:13:45"   # the budget: a slower machine trains less rather than overrun 15 minutes in all
   check_val_every_n_epoch: 2
 callbacks:
   cosine_to_end:            # cosine decay over the wall-clock budget (fully annealed however fast the machine)

@@ -79,6 +79,24 @@ def _time(model: torch.nn.Module, args: tuple, device: torch.device, dtype: str,
     return statistics.median(times)
 
 
+def size_row(preset: str, variant: str, alignment: str) -> dict[str, Any]:
+    """Table X's size columns of one configuration, counted thop-style on the meta device (batch 1)."""
+    with torch.device("meta"):
+        meta = build_network(preset, variant=variant, alignment=alignment)
+        h = meta.img_height
+        counts = profile(meta, torch.empty(1, 3, h, 2 * h), torch.empty(1, 6, 3, h // 2, h // 2))
+    return {
+        "preset": preset,
+        "variant": variant,
+        "alignment": alignment,
+        "height": h,
+        "input": f"{h}x{2 * h}",
+        "gmac": counts["macs"] / 1e9,
+        "params_m": counts["params"] / 1e6,
+        "size_mb": param_bytes(meta) / 2**20,
+    }
+
+
 def measure(
     preset: str,
     variant: str,
@@ -91,20 +109,8 @@ def measure(
     batch: int = 1,
 ) -> dict[str, Any]:
     """Counts (batch 1) and latencies of one network configuration."""
-    with torch.device("meta"):
-        meta = build_network(preset, variant=variant, alignment=alignment)
-        h = meta.img_height
-        counts = profile(meta, torch.empty(1, 3, h, 2 * h), torch.empty(1, 6, 3, h // 2, h // 2))
-    row: dict[str, Any] = {
-        "preset": preset,
-        "variant": variant,
-        "alignment": alignment,
-        "input": f"{h}x{2 * h}",
-        "gmac": counts["macs"] / 1e9,
-        "params_m": counts["params"] / 1e6,
-        "size_mb": param_bytes(meta) / 2**20,
-    }
-    del meta
+    row = size_row(preset, variant, alignment)
+    h = row["height"]
     torch.manual_seed(0)
     model = build_network(preset, variant=variant, alignment=alignment).to(device).eval()
     erp = torch.rand(batch, 3, h, 2 * h, device=device)

@@ -87,25 +87,12 @@ def runtime_row(
     ort: bool = True,
 ) -> dict[str, Any]:
     """Counts, eager and ONNX Runtime latency (and their max |Δangle|) of one network configuration."""
-    from upright.benchmarks.model import _time
+    from upright.benchmarks.model import _time, size_row
     from upright.cli.export import FullModel, example_inputs, export_onnx, onnx_feeds
     from upright.models import build_network
-    from upright.models.complexity import param_bytes, profile
 
-    with torch.device("meta"):
-        meta = build_network(preset, variant=variant, alignment=alignment)
-        h = meta.img_height
-        counts = profile(meta, torch.empty(1, 3, h, 2 * h), torch.empty(1, 6, 3, h // 2, h // 2))
-    row: dict[str, Any] = {
-        "preset": preset,
-        "variant": variant,
-        "alignment": alignment,
-        "input": f"{h}x{2 * h}",
-        "gmac": counts["macs"] / 1e9,
-        "params_m": counts["params"] / 1e6,
-        "size_mb": param_bytes(meta) / 2**20,
-    }
-    del meta
+    row = size_row(preset, variant, alignment)
+    h = row["height"]
     torch.manual_seed(0)
     net = build_network(preset, variant=variant, alignment=alignment).eval()
     erp, cube = example_inputs(h, batch)

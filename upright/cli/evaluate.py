@@ -7,8 +7,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from upright.cli.train import finish_loggers, instantiate_dict, numeric_metrics, prepare_run_dir, print_metrics
-from upright.cli.train import write_metrics as _write_metrics
+from upright.cli.train import instantiate_dict, numeric_metrics, prepare_run_dir, print_metrics, recorded
 from upright.lit import plain
 
 log = logging.getLogger(__name__)
@@ -54,14 +53,9 @@ def run(cfg: DictConfig) -> dict[str, float]:
     loggers = instantiate_dict(cfg.get("logger"))
     trainer = instantiate(cfg.trainer, logger=loggers or False, callbacks=[])
     metrics: dict[str, float] = {}
-    failed = True
-    try:
+    with recorded(output_dir, loggers, metrics):
         for result in trainer.test(model, datamodule=data):
             metrics.update(numeric_metrics(result))
-        failed = False
-    finally:
-        finish_loggers(loggers, failed)
-        _write_metrics(output_dir, metrics)
     if cfg.get("print_metrics", True):
         print_metrics(metrics)
     return metrics

@@ -7,7 +7,8 @@ import logging
 import math
 import os
 import subprocess
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -83,6 +84,18 @@ def finish_loggers(loggers: list[Any], failed: bool) -> None:
             logger.finalize("failed" if failed else "success")
 
 
+@contextmanager
+def recorded(output_dir: Path, loggers: list[Any], metrics: dict[str, float]) -> Iterator[None]:
+    """Around a run's work: finish every logger (as failed on an exception) and write ``metrics.json``."""
+    failed = True
+    try:
+        yield
+        failed = False
+    finally:
+        finish_loggers(loggers, failed)
+        write_metrics(output_dir, metrics)
+
+
 def print_metrics(metrics: Mapping[str, float], prefix: str = "test") -> None:
     """A compact table of the headline metrics of one split."""
     keys = [
@@ -114,8 +127,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
     loggers = instantiate_dict(cfg.get("logger"))
     trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
     metrics: dict[str, float] = {}
-    failed = True
-    try:
+    with recorded(output_dir, loggers, metrics):
         if cfg.get("train", True):
             trainer.fit(model, datamodule=data, ckpt_path=cfg.get("ckpt_path"))
             metrics.update(numeric_metrics(trainer.callback_metrics))
@@ -125,10 +137,6 @@ def run(cfg: DictConfig) -> dict[str, float]:
             log.info("testing %s", ckpt or "the final weights")
             for result in trainer.test(model, datamodule=data, ckpt_path=ckpt):
                 metrics.update(numeric_metrics(result))
-        failed = False
-    finally:
-        finish_loggers(loggers, failed)
-        write_metrics(output_dir, metrics)
     if cfg.get("print_metrics", True):
         print_metrics(metrics)
     return metrics
