@@ -244,3 +244,40 @@ def test_eval_training_free_and_hybrid_methods_on_the_same_tilts(trained_run, tm
         assert "test/up/median" in vp and (tmp_path / "vp" / "predictions_test.csv").is_file()
     with pytest.raises(ValueError, match="needs ckpt_path"):
         evaluate(into(compose_cfg("eval", overrides=[*base, "method=hybrid"]), tmp_path / "x"))
+
+
+@pytest.mark.parametrize("data", ["folder", "sun360", "m3d", "split_list"])
+def test_file_based_data_configs_build_their_datasets(data, tmp_path):
+    """Every data config instantiates; folder-based ones read a folder given by data.source.root."""
+    import cv2
+    import numpy as np
+    from hydra.utils import instantiate
+
+    from upright.synthetic import render
+
+    for split in ("train", "val", "test"):
+        (tmp_path / split).mkdir()
+        cv2.imwrite(str(tmp_path / split / "a.png"), render(0, height=32)[..., ::-1])
+        cv2.imwrite(str(tmp_path / "a.png"), render(1, height=32)[..., ::-1])
+    if data == "split_list":
+        for split in ("train", "val", "test"):
+            (tmp_path / f"{split}_label.txt").write_text("x_R512/a.png L.mat 3 -4\n")
+        overrides = [f"data={data}", f"data.source.list_dir={tmp_path}", "data.height=32"]
+    else:
+        overrides = [f"data={data}", f"data.source.root={tmp_path}", "data.height=32"]
+    module = instantiate(compose_cfg(overrides=overrides).data, manifest_dir=str(tmp_path / "run"))
+    if data == "split_list":
+        assert len(module.build("test")) == 1 and module.build("test").angles(0) == (3.0, -4.0)
+        return
+    module.setup("test")
+    batch = module.on_after_batch_transfer(next(iter(module.test_dataloader())), 0)
+    assert batch["erp"].shape[1:] == (3, 32, 64) and (tmp_path / "run" / "tilts_test.csv").is_file()
+    assert np.isfinite(batch["erp"].numpy()).all()
+
+
+def test_real_dev_data_config(shared_dir, tmp_path):
+    from hydra.utils import instantiate
+
+    cfg = compose_cfg("eval", overrides=["data=real_dev", "data.height=32"])
+    module = instantiate(cfg.data, manifest_dir=str(tmp_path), train=None, val=None)
+    assert len(module.build("test")) == 22

@@ -29,6 +29,8 @@ class PanoramaDataModule(L.LightningDataModule):
         augmentation: :class:`Augmentation` fields (training only).
         corruption: :class:`Corruption` fields (robustness evaluation).
         manifest_dir: where ``tilts_val.csv`` / ``tilts_test.csv`` are written (the run directory).
+        source: where the data lives (``root``, ``list_dir``, ``mode``, ...): not used here, it is what the
+            split factories interpolate, so that ``data.source.root=/path`` sets every split at once.
     """
 
     def __init__(
@@ -48,6 +50,7 @@ class PanoramaDataModule(L.LightningDataModule):
         corruption: Mapping[str, Any] | None = None,
         manifest_dir: str | None = None,
         pin_memory: bool = False,
+        source: Mapping[str, Any] | None = None,
     ) -> None:
         super().__init__()
         if height % 2:
@@ -67,6 +70,7 @@ class PanoramaDataModule(L.LightningDataModule):
             corruption=Corruption(**dict(corruption or {})),
         )
         self.manifest_dir = manifest_dir
+        self.source = dict(source or {})
         self.datasets: dict[str, Dataset] = {}
 
     def build(self, split: str) -> Dataset | None:
