@@ -336,3 +336,34 @@ def test_datamodule_end_to_end(folder, tmp_path):
     assert torch.equal(first, next(iter(data.val_dataloader()))["angles"])
     with pytest.raises(ValueError, match="even"):
         PanoramaDataModule(height=15)
+
+
+def test_photometric_jitter_equals_the_sequential_definition():
+    from upright.data.corruptions import photometric_jitter
+
+    images = torch.rand(3, 3, 8, 16)
+    out = photometric_jitter(images, 0.3, 0.4, 0.5, generator=torch.Generator().manual_seed(5))
+    g = torch.Generator().manual_seed(5)
+    b, c, s = (1 + a * (2 * torch.rand(3, 1, 1, 1, generator=g) - 1) for a in (0.3, 0.4, 0.5))
+    x = images * b  # brightness
+    x = (x - x.mean(dim=(1, 2, 3), keepdim=True)) * c + x.mean(dim=(1, 2, 3), keepdim=True)  # contrast
+    gray = (0.299 * x[:, :1] + 0.587 * x[:, 1:2] + 0.114 * x[:, 2:3]).expand_as(x)
+    expected = ((x - gray) * s + gray).clamp(0, 1)  # saturation
+    torch.testing.assert_close(out, expected)
+    copy = images.clone()
+    inplace = photometric_jitter(copy, 0.3, 0.4, 0.5, generator=torch.Generator().manual_seed(5), inplace=True)
+    assert inplace.data_ptr() == copy.data_ptr()
+    torch.testing.assert_close(inplace, expected)
+
+
+def test_yaw_and_flip_are_column_permutations():
+    from upright.data.corruptions import yaw_and_flip
+
+    images = torch.randint(0, 255, (4, 3, 4, 16), dtype=torch.uint8)
+    out = yaw_and_flip(images, yaw=True, flip=0.5, generator=torch.Generator().manual_seed(1))
+    g = torch.Generator().manual_seed(1)
+    shifts, flips = torch.randint(0, 16, (4,), generator=g), torch.rand(4, generator=g) < 0.5
+    for k in range(4):
+        expected = torch.roll(images[k], int(shifts[k]), dims=-1)
+        torch.testing.assert_close(out[k], expected.flip(-1) if flips[k] else expected)
+    assert flips.any() and not flips.all()  # the seed exercises both branches

@@ -44,25 +44,40 @@ def mosaic_occlusion(images: Tensor, size: int, block: int = 10, generator: torc
     return out
 
 
-def yaw_shift(images: Tensor, generator: torch.Generator | None = None) -> Tensor:
-    """Rotate each panorama about the vertical axis by a random whole number of columns (label-free)."""
-    shifts = torch.randint(0, images.shape[-1], (images.shape[0],), generator=generator).tolist()
-    return torch.stack([torch.roll(image, shift, dims=-1) for image, shift in zip(images, shifts, strict=True)])
+def yaw_and_flip(
+    images: Tensor, yaw: bool = True, flip: float = 0.5, generator: torch.Generator | None = None
+) -> Tensor:
+    """Label-free geometric augmentation: rotate each panorama about the vertical axis by a random whole
+    number of columns (``yaw``) and mirror it left-right with probability ``flip``.
 
-
-def horizontal_flip(images: Tensor, p: float = 0.5, generator: torch.Generator | None = None) -> Tensor:
-    """Mirror each panorama left-right with probability ``p`` (an upright mirror image stays upright)."""
-    flips = (torch.rand(images.shape[0], generator=generator) < p).tolist()
-    return torch.stack([image.flip(-1) if flip else image for image, flip in zip(images, flips, strict=True)])
+    Both are column permutations, applied as one ``index_select`` per image (any dtype: do it on uint8).
+    """
+    b, w = images.shape[0], images.shape[-1]
+    shifts = torch.randint(0, w, (b,), generator=generator) if yaw else torch.zeros(b, dtype=torch.long)
+    flips = torch.rand(b, generator=generator) < flip
+    out = torch.empty_like(images)
+    columns = torch.arange(w)
+    for k in range(b):
+        source = (columns - shifts[k]) % w
+        if flips[k]:
+            source = source.flip(0)
+        torch.index_select(images[k], -1, source.to(images.device), out=out[k])
+    return out
 
 
 def photometric_jitter(
-    images: Tensor, brightness: float, contrast: float, saturation: float, generator: torch.Generator | None = None
+    images: Tensor,
+    brightness: float,
+    contrast: float,
+    saturation: float,
+    generator: torch.Generator | None = None,
+    inplace: bool = False,
 ) -> Tensor:
     """Random brightness b, contrast c and saturation s factors in [1 − a, 1 + a] per image, clipped to [0, 1].
 
     Brightness scales x; contrast blends with the image mean m, saturation with the per-pixel gray g (both
     linear), so the three fold into one pass: out = b·c·(s·x + (1 − s)·g(x)) + b·(1 − c)·m(x).
+    ``inplace`` overwrites ``images`` (no new multi-MB buffer).
     """
     b = images.shape[0]
 
@@ -75,4 +90,7 @@ def photometric_jitter(
     r, g, b_ = images[:, :1], images[:, 1:2], images[:, 2:3]
     gray = torch.addcmul(torch.addcmul(r * 0.299, g, images.new_tensor(0.587)), b_, images.new_tensor(0.114))
     offset = torch.addcmul(bright * (1 - contr) * mean, gray, bright * contr * (1 - sat))  # B×1×H×W
-    return torch.addcmul(offset, images, bright * contr * sat).clamp_(0.0, 1.0)
+    scale = bright * contr * sat
+    if inplace:
+        return images.mul_(scale).add_(offset).clamp_(0.0, 1.0)
+    return torch.addcmul(offset, images, scale).clamp_(0.0, 1.0)

@@ -10,13 +10,7 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
-from upright.data.corruptions import (
-    gaussian_noise,
-    horizontal_flip,
-    mosaic_occlusion,
-    photometric_jitter,
-    yaw_shift,
-)
+from upright.data.corruptions import gaussian_noise, mosaic_occlusion, photometric_jitter, yaw_and_flip
 from upright.geometry import erp_to_cube, tilt, upright_lut
 
 
@@ -103,15 +97,16 @@ class BatchTransform:
         return torch.cat(out)
 
     def __call__(self, batch: dict, train: bool = False) -> dict:
-        upright = to_float(batch["upright"])
+        upright = batch["upright"]
+        augment = train and "erp" not in batch
+        a = self.augmentation
+        if augment and (a.yaw or a.flip > 0):
+            upright = yaw_and_flip(upright, a.yaw, a.flip)  # column permutations: cheapest on uint8
+        fresh = upright is not batch["upright"] or upright.dtype == torch.uint8
+        upright = to_float(upright)
         angles = batch["angles"].to(upright.device, torch.float32)
-        if train and "erp" not in batch:
-            a = self.augmentation
-            if a.yaw:
-                upright = yaw_shift(upright)
-            if a.flip > 0:
-                upright = horizontal_flip(upright, a.flip)
-            upright = photometric_jitter(upright, a.brightness, a.contrast, a.saturation)
+        if augment:
+            upright = photometric_jitter(upright, a.brightness, a.contrast, a.saturation, inplace=fresh)
         if self.corruption.active and self.corruption.stage == "upright":
             upright = self._corrupt(upright, batch.get("index"))
         h, w = upright.shape[-2:]
