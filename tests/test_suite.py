@@ -275,9 +275,15 @@ def test_file_based_data_configs_build_their_datasets(data, tmp_path):
     assert np.isfinite(batch["erp"].numpy()).all()
 
 
-def test_real_dev_data_config(shared_dir, tmp_path):
+def test_real_data_configs(shared_dir, tmp_path):
     from hydra.utils import instantiate
 
     cfg = compose_cfg("eval", overrides=["data=real_dev", "data.height=32"])
     module = instantiate(cfg.data, manifest_dir=str(tmp_path), train=None, val=None)
     assert len(module.build("test")) == 22
+    module = instantiate(compose_cfg(overrides=["data=real_train", "data.height=32"]).data)
+    train, val = module.build("train"), module.build("val")
+    assert len(train) == 60 and len(val) == 22
+    assert not {Path(f).stem for f in train.files} & {Path(f).stem for f in val.files}  # never train on dev
+    first = train[0]["upright"]
+    assert torch.equal(train[0]["upright"], first) and 0 in train.cache

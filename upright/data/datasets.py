@@ -147,6 +147,8 @@ class FolderPanoramas(PanoramaDataset):
         split: the section of ``split_file`` to use (e.g. ``dev``).
         validate: read every file once now and drop the bad ones (reported once each), so that indices,
             tilts and the manifest name only usable files — use it for evaluation sets.
+        cache: keep every decoded, resized image in memory after its first use (small sets, e.g. a few
+            hundred panoramas, whose decoding would otherwise dominate a CPU training step).
     """
 
     def __init__(
@@ -157,8 +159,10 @@ class FolderPanoramas(PanoramaDataset):
         split_file: str | Path | None = None,
         split: str = "",
         validate: bool = False,
+        cache: bool = False,
     ) -> None:
         super().__init__(height, tilts)
+        self.cache: dict[int, np.ndarray] | None = {} if cache else None
         self.root = Path(root).expanduser()
         files = find_images(self.root)
         if split_file is not None:
@@ -196,8 +200,13 @@ class FolderPanoramas(PanoramaDataset):
             candidate = (index + offset) % len(self.files)
             if candidate in self._bad:
                 continue
+            if self.cache is not None and candidate in self.cache:
+                return self.cache[candidate], candidate
             try:
-                return load_panorama(self.files[candidate], self.height), candidate
+                image = load_panorama(self.files[candidate], self.height)
+                if self.cache is not None:
+                    self.cache[candidate] = image
+                return image, candidate
             except PanoramaError as error:
                 self._bad.add(candidate)
                 _report_once(str(error), str(self.files[candidate]))
