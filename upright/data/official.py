@@ -14,7 +14,7 @@ import numpy as np
 import torch
 
 from upright.data.io import PanoramaError
-from upright.geometry import rotation_to_angles
+from upright.geometry import nearest_rotation, rotation_to_angles
 
 OFFICIAL_PI = 3.1416
 FRAME_FLIP = np.diag([-1.0, -1.0, 1.0])  # S: their frame ↔ ours
@@ -40,9 +40,7 @@ def official_lut_rotation(lut: np.ndarray, *, source: str = "LUT") -> np.ndarray
         raise PanoramaError(f"{source}: LUT must be H×W×3, got shape {lut.shape}")
     grid = official_sphere_grid(lut.shape[0], lut.shape[1]).reshape(-1, 3)
     values = lut.reshape(-1, 3).astype(np.float64)
-    u, _, vt = np.linalg.svd(values.T @ grid)
-    fix = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
-    m = u @ fix @ vt  # their LUT ≈ M·s
+    m = nearest_rotation(torch.from_numpy(values.T @ grid)).numpy()  # their LUT ≈ M·s (Kabsch)
     residual = float(np.sqrt(((grid @ m.T - values) ** 2).sum(1).mean()))
     if residual > MAX_FIT_RESIDUAL:
         raise PanoramaError(f"{source}: not a rotation LUT (RMS fit residual {residual:.3f})")

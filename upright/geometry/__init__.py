@@ -18,6 +18,7 @@ the poles. Cubemaps follow ``py360convert.e2c(img, face_w, cube_format="list")``
 
 from upright.geometry.cube import cube_face_directions, cube_to_erp, erp_to_cube
 from upright.geometry.rotation import (
+    nearest_rotation,
     rotation_matrix,
     rotation_to_angles,
     up_vector,
@@ -43,6 +44,7 @@ __all__ = [
     "erp_directions",
     "erp_to_cube",
     "lut_rotation",
+    "nearest_rotation",
     "rotation_matrix",
     "rotation_to_angles",
     "sample_directions",

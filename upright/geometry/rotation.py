@@ -75,3 +75,12 @@ def up_vector_to_angles(up: Tensor, eps: float = 1e-12) -> Tensor:
     uz = torch.where(ux.abs() + uz.abs() > eps, uz, torch.full_like(uz, eps))
     pitch = torch.atan2(ux, uz)
     return torch.stack([pitch, roll], -1) * (180.0 / math.pi)
+
+
+def nearest_rotation(correlation: Tensor) -> Tensor:
+    """The proper rotation ``...×3×3`` maximising tr(Rᵀ·M) for a correlation ``M = Σ w·target·sourceᵀ``
+    (orthogonal Procrustes / Kabsch: SVD with the reflection removed)."""
+    u, _, vh = torch.linalg.svd(correlation)
+    sign = torch.sign(torch.linalg.det(u @ vh))
+    u = torch.cat([u[..., :2], u[..., 2:] * sign[..., None, None]], dim=-1)
+    return u @ vh

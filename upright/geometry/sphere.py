@@ -11,7 +11,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from upright.geometry.rotation import Angle, angles_as_tensors, rotation_matrix
+from upright.geometry.rotation import Angle, angles_as_tensors, nearest_rotation, rotation_matrix
 
 # Above this many output pixels, `correct` works in row bands so that a 4096×8192 image needs no
 # multi-GB direction tensor.
@@ -245,8 +245,4 @@ def lut_rotation(lut: Tensor) -> Tensor:
     b, _, h, w = lut.shape
     d = _cached_directions_cf(h, w, lut.device, lut.dtype)  # 3×N
     weight = torch.sqrt(d[0] ** 2 + d[1] ** 2)  # cos(lat)
-    m = (lut.reshape(b, 3, -1) * weight) @ d.T  # Σ w · lut · dᵀ, B×3×3
-    u, _, vh = torch.linalg.svd(m)
-    sign = torch.sign(torch.linalg.det(u @ vh))
-    u = torch.cat([u[..., :2], u[..., 2:] * sign[:, None, None]], dim=-1)
-    return u @ vh
+    return nearest_rotation((lut.reshape(b, 3, -1) * weight) @ d.T)  # Σ w · lut · dᵀ, B×3×3
