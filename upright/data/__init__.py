@@ -2,6 +2,7 @@
 
 from upright.data.datasets import (
     FolderPanoramas,
+    MixedPanoramas,
     PanoramaDataset,
     SplitListPanoramas,
     SyntheticPanoramas,
@@ -29,6 +30,7 @@ __all__ = [
     "BatchTransform",
     "Corruption",
     "FolderPanoramas",
+    "MixedPanoramas",
     "PanoramaDataModule",
     "PanoramaDataset",
     "PanoramaError",

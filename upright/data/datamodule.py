@@ -9,6 +9,7 @@ from typing import Any
 import lightning as L
 from torch.utils.data import DataLoader, Dataset
 
+from upright.data.artefacts import CameraArtefacts
 from upright.data.tilts import TiltSampler, write_manifest
 from upright.data.transforms import Augmentation, BatchTransform, Corruption
 
@@ -28,6 +29,7 @@ class PanoramaDataModule(L.LightningDataModule):
         eval_tilt: range of the val/test tilts (default: as ``tilt``), fixed by ``val_seed``/``test_seed``.
         augmentation: :class:`Augmentation` fields (training only).
         corruption: :class:`Corruption` fields (robustness evaluation).
+        artefacts: :class:`upright.data.artefacts.CameraArtefacts` fields (training only).
         manifest_dir: where ``tilts_val.csv`` / ``tilts_test.csv`` are written (the run directory).
         source: where the data lives (``root``, ``list_dir``, ``mode``, ...): not used here, it is what the
             split factories interpolate, so that ``data.source.root=/path`` sets every split at once.
@@ -51,6 +53,7 @@ class PanoramaDataModule(L.LightningDataModule):
         manifest_dir: str | None = None,
         pin_memory: bool = False,
         source: Mapping[str, Any] | None = None,
+        artefacts: Mapping[str, Any] | None = None,
     ) -> None:
         super().__init__()
         if height % 2:
@@ -68,6 +71,7 @@ class PanoramaDataModule(L.LightningDataModule):
         self.transform = BatchTransform(
             augmentation=Augmentation(**dict(augmentation or {})),
             corruption=Corruption(**dict(corruption or {})),
+            artefacts=CameraArtefacts(**dict(artefacts or {})),
         )
         self.manifest_dir = manifest_dir
         self.source = dict(source or {})

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import logging
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -213,6 +213,80 @@ class FolderPanoramas(PanoramaDataset):
         raise RuntimeError(f"{self.root}: none of the {len(self.files)} images is a readable 2:1 panorama")
 
 
+class MixedPanoramas(Dataset):
+    """Several datasets of upright panoramas as one training set, each repeated to set its share.
+
+    Item ``i`` walks through the parts in order, part ``k`` occupying ``len(part_k) · repeats[k]``
+    consecutive indices (a shuffled loader then draws part ``k`` with that weight). Items keep their part's
+    ``source``, so a prediction names its file.
+
+    Args:
+        parts: name → dataset factory (Hydra ``_partial_`` node) called with ``height=`` and ``tilts=``.
+        height: ERP height passed to every part.
+        tilts: tilt sampler passed to every part (fresh tilts for training).
+        repeats: name → how many times that part is walked per epoch (default 1); 0 leaves it out.
+    """
+
+    def __init__(
+        self,
+        parts: Mapping[str, Callable[..., PanoramaDataset]],
+        height: int = 64,
+        tilts: TiltSampler | None = None,
+        repeats: Mapping[str, int] | None = None,
+    ) -> None:
+        repeats = dict(repeats or {})
+        unknown = sorted(set(repeats) - set(parts))
+        if unknown:
+            raise ValueError(f"MixedPanoramas.repeats names unknown parts {unknown}; parts are {sorted(parts)}")
+        self.parts: list[tuple[str, PanoramaDataset, int]] = []
+        for name, factory in parts.items():
+            count = int(repeats.get(name, 1))
+            if count < 0:
+                raise ValueError(f"MixedPanoramas.repeats.{name} must be >= 0, got {count}")
+            if count:
+                self.parts.append((name, factory(height=height, tilts=tilts), count))
+        if not self.parts:
+            raise ValueError("MixedPanoramas: no part with a positive repeat count")
+        self.height, self.tilts = int(height), tilts
+        self._ends = np.cumsum([len(d) * count for _, d, count in self.parts])
+
+    def __len__(self) -> int:
+        return int(self._ends[-1])
+
+    def locate(self, index: int) -> tuple[PanoramaDataset, int]:
+        """(dataset, index inside it) of a mixed index."""
+        if not 0 <= index < len(self):
+            raise IndexError(f"index {index} out of range for {len(self)} mixed samples")
+        k = int(np.searchsorted(self._ends, index, side="right"))
+        start = int(self._ends[k - 1]) if k else 0
+        dataset = self.parts[k][1]
+        return dataset, (index - start) % len(dataset)
+
+    def shares(self) -> dict[str, float]:
+        """name → fraction of an epoch's samples drawn from that part."""
+        total = float(len(self))
+        return {name: len(d) * count / total for name, d, count in self.parts}
+
+    def preload(self) -> None:
+        for _, dataset, _ in self.parts:
+            if hasattr(dataset, "preload"):
+                dataset.preload()
+
+    def source(self, index: int) -> str:
+        dataset, inner = self.locate(index)
+        return dataset.source(inner)
+
+    def angles(self, index: int) -> tuple[float, float]:
+        dataset, inner = self.locate(index)
+        return dataset.angles(inner)
+
+    def __getitem__(self, index: int) -> dict:
+        dataset, inner = self.locate(index)
+        item = dataset[inner]
+        item["index"] = index
+        return item
+
+
 def _map_path(raw: str, root: Path, path_map: Mapping[str, str]) -> Path:
     text = raw.replace("\\", "/")
     for prefix, target in path_map.items():
@@ -311,6 +385,7 @@ class SplitListPanoramas(PanoramaDataset):
 
 __all__ = [
     "FolderPanoramas",
+    "MixedPanoramas",
     "PanoramaDataset",
     "SplitListPanoramas",
     "SyntheticPanoramas",

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
+from upright.data.artefacts import CameraArtefacts
 from upright.data.corruptions import gaussian_noise, mosaic_occlusion, photometric_jitter, yaw_and_flip
 from upright.geometry import erp_to_cube, tilt, upright_lut
 
@@ -39,8 +40,10 @@ class Corruption:
         noise_std: Gaussian noise σ (0 = off).
         mosaic_size: side of the mosaic-occluded square in pixels (0 = off).
         mosaic_block: mosaic cell size in pixels (the paper uses 10).
-        stage: ``tilted`` (what the network sees; the robustness evaluation) or ``upright`` (augmentation).
-        seed: seed of the corruption generator (evaluation corruptions are reproducible).
+        stage: ``tilted`` (what the network sees; the robustness evaluation, applied to every split, seeded
+            per (seed, sample index) so that every method sees the same corruption) or ``upright`` (a training
+            augmentation of the upright image: training batches only, freshly drawn every time).
+        seed: seed of the ``tilted`` corruption generator (evaluation corruptions are reproducible).
     """
 
     noise_std: float = 0.0
@@ -69,7 +72,9 @@ class BatchTransform:
     Args:
         face: cube face width (default: H/2).
         augmentation: label-free augmentations, applied when called with ``train=True``.
-        corruption: robustness corruptions, applied always when active.
+        corruption: robustness corruptions (``stage="tilted"``: every split, seeded; ``"upright"``: training
+            only, fresh).
+        artefacts: camera artefacts on the tilted image, applied when called with ``train=True``.
 
     The batch may already hold ``erp`` (and ``lut``): the authors' precomputed tilted images; then only
     the cubemap is computed.
@@ -80,14 +85,19 @@ class BatchTransform:
         face: int | None = None,
         augmentation: Augmentation | None = None,
         corruption: Corruption | None = None,
+        artefacts: CameraArtefacts | None = None,
     ) -> None:
         self.face = face
         self.augmentation = augmentation or Augmentation()
         self.corruption = corruption or Corruption()
+        self.artefacts = artefacts or CameraArtefacts()
 
     def _corrupt(self, images: Tensor, indices: Tensor | None) -> Tensor:
         """Corrupt each sample with a generator seeded by (seed, sample index): independent of batching."""
         c = self.corruption
+        if c.stage == "upright":  # a training augmentation: fresh noise every time
+            image = mosaic_occlusion(images, c.mosaic_size, c.mosaic_block)
+            return gaussian_noise(image, c.noise_std)
         out = []
         for k in range(images.shape[0]):
             index = int(indices[k]) if indices is not None else k
@@ -107,8 +117,8 @@ class BatchTransform:
         angles = batch["angles"].to(upright.device, torch.float32)
         if augment:
             upright = photometric_jitter(upright, a.brightness, a.contrast, a.saturation, inplace=fresh)
-        if self.corruption.active and self.corruption.stage == "upright":
-            upright = self._corrupt(upright, batch.get("index"))
+        if augment and self.corruption.active and self.corruption.stage == "upright":
+            upright = self._corrupt(upright, None)
         h, w = upright.shape[-2:]
         if "erp" in batch:
             erp = to_float(batch["erp"])
@@ -116,6 +126,8 @@ class BatchTransform:
         else:
             erp = tilt(upright, angles[:, 0], angles[:, 1])
             lut = upright_lut(angles[:, 0], angles[:, 1], h, w)
+            if augment and self.artefacts.active:
+                erp = self.artefacts(erp)
         if self.corruption.active and self.corruption.stage == "tilted":
             erp = self._corrupt(erp, batch.get("index"))
         out = {k: v for k, v in batch.items() if k not in ("upright", "angles", "erp", "lut")}

@@ -1,0 +1,67 @@
+# Train on the embedded synthetic pool mixed with every trainable real set (../shared/data/real_panoramas_train
+# and real_panoramas_train2, 183 panoramas that may be trained on), with fresh continuous tilts, label-free
+# augmentation and camera artefacts; validate and test on the 22 panoramas of the real dev split (never trained
+# on). Elsewhere set data.source.real_train / real_train2 / dev_root to your own folders.
+_target_: upright.data.PanoramaDataModule
+height: 64
+batch_size: 32
+eval_batch_size: 50
+num_workers: 0          # every image is decoded once and cached in memory
+pin_memory: false
+val_seed: 1
+test_seed: 2
+tilt: ${tilts}
+eval_tilt: null
+augmentation:
+  yaw: true
+  flip: 0.5
+  brightness: 0.2
+  contrast: 0.2
+  saturation: 0.3
+artefacts:              # upright.data.artefacts.CameraArtefacts, on the tilted training image
+  probability: 0.3
+corruption: ${corruption}
+source:
+  real_train: ${paths.root_dir}/../shared/data/real_panoramas_train
+  real_train2: ${paths.root_dir}/../shared/data/real_panoramas_train2
+  dev_root: ${paths.root_dir}/../shared/data/real_panoramas
+train:
+  _target_: upright.data.MixedPanoramas
+  _partial_: true
+  parts:
+    synthetic:
+      _target_: upright.data.SyntheticPanoramas
+      _partial_: true
+      length: 4000
+      seed: 0
+      kind: null
+    real_train:
+      _target_: upright.data.FolderPanoramas
+      _partial_: true
+      root: ${data.source.real_train}
+      cache: true
+    real_train2:
+      _target_: upright.data.FolderPanoramas
+      _partial_: true
+      root: ${data.source.real_train2}
+      cache: true
+  repeats:              # per epoch: 4,000 synthetic + 183 × 20 real ≈ 48 % real samples
+    synthetic: 1
+    real_train: 20
+    real_train2: 20
+val:
+  _target_: upright.data.FolderPanoramas
+  _partial_: true
+  root: ${data.source.dev_root}
+  split_file: ${data.source.dev_root}/SPLITS.md
+  split: dev
+  validate: true
+  cache: true
+test:
+  _target_: upright.data.FolderPanoramas
+  _partial_: true
+  root: ${data.source.dev_root}
+  split_file: ${data.source.dev_root}/SPLITS.md
+  split: dev
+  validate: true
+  cache: true
