@@ -1,7 +1,9 @@
 # @package _global_
 # The default job (python train.py): the `small` preset's ConvNeXt angle path with the up-vector head,
-# trained on the embedded synthetic panoramas at 64×128 on CPU within a 13¾-minute training budget (under 15
-# minutes in all), then tested on 1,000 held-out synthetic panoramas with deterministic tilts over ±90°.
+# trained on the embedded synthetic panoramas at 64×128 on CPU for a fixed budget of 4,400 steps with a fixed
+# seed (the same model on any machine; about 13½ minutes on 2 quiet CPU cores), then tested on 1,000 held-out
+# synthetic panoramas with deterministic tilts over ±90°. A wall-clock budget instead:
+# trainer.max_steps=-1 trainer.max_time=00:00:13:45 (CosineToEnd then anneals over the time).
 # Why angle-only: on 2 CPU cores the full dual-branch small model trains at ~10–20 samples/s, far too few
 # in 15 minutes; the angle path trains at ~170/s. For the joint model use task=joint branches=full.
 defaults:
@@ -23,13 +25,13 @@ model:
     _target_: torch.optim.AdamW
     lr: 2.0e-3
     weight_decay: 0.05
-  scheduler: null           # callbacks.cosine_to_end anneals over the time budget instead
+  scheduler: null           # callbacks.cosine_to_end anneals over the step (or time) budget instead
 trainer:
-  max_epochs: 1000
-  max_time: "00:00:13:45"   # the budget: a slower machine trains less rather than overrun 15 minutes in all
+  max_epochs: -1
+  max_steps: 4400           # the budget: fixed, so the result does not depend on the machine's load
   check_val_every_n_epoch: 2
 callbacks:
-  cosine_to_end:            # cosine decay over the wall-clock budget (fully annealed however fast the machine)
+  cosine_to_end:            # cosine decay over max_steps (or over max_time when that is set)
     _target_: upright.callbacks.CosineToEnd
     warmup: 0.03
     min_lr_ratio: 0.01
