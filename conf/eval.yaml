@@ -1,4 +1,6 @@
-# python eval.py ckpt_path=PATH [data=...] [corruption=...] [method=network|vp|hybrid]
+# python eval.py ckpt_path=PATH [data=...] [corruption=...]      the checkpoint's own test (angle + image metrics)
+# python eval.py method=network|vp|hybrid [ckpt_path=PATH] ...    an upright method (upright/conf/method/*.yaml);
+#   without ckpt_path the network is the shipped real-photo model; e.g. method.ensemble=1 method.refine_steps=0
 defaults:
   - schema
   - paths: default
@@ -9,6 +11,7 @@ defaults:
   - launcher: local
   - hydra: default
   - corruption: none
+  - method: null
   - _self_
   - experiment: null
   - ablation: null
@@ -19,9 +22,8 @@ task_name: eval
 tags: [dev]
 group: ${task_name}
 seed: 100
-ckpt_path: null         # a checkpoint of train.py (required for method=network|hybrid)
-method: network         # network | vp | hybrid
+ckpt_path: null         # a checkpoint of train.py (the network of method=network|hybrid; else the shipped one)
 print_metrics: true
-classical:               # method=vp|hybrid (upright.classical)
-  window_deg: 10.0       # hybrid: search radius around the network's estimate
-  vp: {}                 # VPConfig overrides, e.g. {height: 512, inlier_deg: 1.5}
+hydra:
+  searchpath:
+    - pkg://upright.conf  # the method group lives in the package (upright/conf/method/), shared with predict

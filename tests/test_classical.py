@@ -98,33 +98,6 @@ def test_accepts_any_height_and_layout() -> None:
         estimate_up(np.zeros((100, 150, 3), np.uint8))
 
 
-def test_hybrid_ignores_a_strong_wrong_hypothesis_far_from_the_prior() -> None:
-    # Room 2 tilted by 60°: the global estimate picks a horizontal Manhattan axis (~90° off).
-    gt = (0.0, -60.0)
-    image = _tilted(2, "indoor", *gt)
-    glob = estimate_up(image)
-    assert glob is None or _error(glob.pitch, glob.roll, gt) > 45.0, "scene no longer a hard case: pick another"
-    prior = (gt[0] + 2.5, gt[1] - 2.0)
-    hybrid = refine_with_prior(image, *prior, window_deg=10.0)
-    assert not hybrid.fallback
-    assert _error(hybrid.pitch, hybrid.roll, gt) < 1.0
-    assert _error(hybrid.pitch, hybrid.roll, prior) <= 10.0
-
-
-def test_hybrid_stays_in_the_window_or_falls_back() -> None:
-    # A prior 40° away from the truth: the lines near it must not pull the answer out of the window.
-    gt = (10.0, -5.0)
-    prior = (50.0, -5.0)
-    hybrid = refine_with_prior(_tilted(4, "indoor", *gt), *prior, window_deg=10.0)
-    assert _angle(hybrid.up, up_vector(*prior).double().numpy()) <= 10.0 + 1e-6
-
-
-def test_hybrid_falls_back_to_the_prior_without_evidence() -> None:
-    hybrid = refine_with_prior(np.full((256, 512, 3), 128, np.uint8), 12.0, -7.0)
-    assert hybrid.fallback and hybrid.source == "prior" and hybrid.confidence == 0.0
-    assert (hybrid.pitch, hybrid.roll) == (12.0, -7.0)
-
-
 def test_hybrid_no_worse_than_a_noisy_prior() -> None:
     rng = np.random.default_rng(0)
     prior_errors, hybrid_errors = [], []

@@ -1,4 +1,4 @@
-"""Geometry conventions of DESIGN.md §1; each test fails when its convention is broken."""
+"""Geometry conventions of docs/conventions.md §1; each test fails when its convention is broken."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Metrics against independent numpy references (DESIGN.md §6)."""
+"""Metrics against independent numpy references (docs/conventions.md §6)."""
 
 from __future__ import annotations
 

@@ -107,7 +107,7 @@ def test_known_angles_give_back_the_upright_image_at_full_resolution() -> None:
     upright = _upright(4, 256)
     angles = [(25.0, -15.0), (-40.0, 30.0)]
     tilted = [_to_uint8(tilt(upright, p, r)) for p, r in angles]
-    corrector = Corrector(OracleNet(angles))
+    corrector = Corrector(OracleNet(angles), method="network", ensemble=1, refine_steps=0)
     results = corrector.predict_batch(tilted)
     truth = _to_uint8(upright)
     for result, (p, r) in zip(results, angles, strict=True):
@@ -141,10 +141,11 @@ def test_predict_with_checkpoint_runs_the_network_at_its_size_and_corrects_at_fu
     image = _to_uint8(tilt(_upright(1, 160), 30.0, 20.0))  # 160×320: not the network's 64×128
     path = _write(tmp_path / "in" / "pano.jpg", image, [cv2.IMWRITE_JPEG_QUALITY, 95])
     out = tmp_path / "out"
-    code = main(["predict", str(path), "--out", str(out), "--ckpt", str(ckpt), "--device", "cpu", "--quiet"])
+    code = main(["predict", str(path), "--out", str(out), "--ckpt", str(ckpt), "--method", "network",
+                 "--ensemble", "1", "--refine-steps", "0", "--device", "cpu", "--quiet"])  # fmt: skip
     assert code == 0
     record = _records(out)["pano.jpg"]
-    assert set(record) >= {"file", "pitch", "roll", "rotation", "up", "seconds"}
+    assert set(record) >= {"file", "pitch", "roll", "rotation", "up", "seconds", "confidence", "source"}
     # The same numbers by hand: area-resize the original, cubemap, network.
     net, hparams = load_checkpoint(ckpt)
     assert hparams["preset"] == "tiny" and net.img_height == 64
@@ -222,7 +223,8 @@ def test_vp_declines_featureless_input_as_a_per_file_error(tmp_path) -> None:
     _write(tmp_path / "flat.png", np.full((128, 256, 3), 128, np.uint8))
     _write(tmp_path / "room.png", _to_uint8(tilt(_upright(4, 256), 5.0, 5.0)))
     out = tmp_path / "out"
-    code = main(["predict", str(tmp_path / "flat.png"), str(tmp_path / "room.png"), "--out", str(out), "--quiet"])
+    inputs = [str(tmp_path / "flat.png"), str(tmp_path / "room.png")]
+    code = main(["predict", *inputs, "--out", str(out), "--method", "vp", "--quiet"])
     assert code == 1
     records = _records(out)
     assert "declined: too little line evidence" in records["flat.png"]["error"]
@@ -232,7 +234,7 @@ def test_vp_declines_featureless_input_as_a_per_file_error(tmp_path) -> None:
 
 
 def test_usage_errors_exit_2(tmp_path) -> None:
-    assert main(["predict", str(tmp_path), "--out", str(tmp_path / "o"), "--method", "hybrid"]) == 2
+    assert main(["predict", str(tmp_path), "--out", str(tmp_path / "o"), "--method", "vp", "--ensemble", "4"]) == 2
     assert main(["predict", str(tmp_path), "--out", str(tmp_path / "o"), "--ckpt", str(tmp_path / "no.ckpt")]) == 2
     assert main(["predict", str(tmp_path), "--out", str(tmp_path / "o"), "--method", "vp", "--mode", "lut"]) == 2
 
@@ -242,7 +244,7 @@ def test_usage_errors_exit_2(tmp_path) -> None:
 def test_corrector_api_round_trip(ckpt, tmp_path) -> None:
     image = _to_uint8(tilt(_upright(2, 96), -20.0, 35.0))  # 96×192
     path = _write(tmp_path / "pano.png", image)
-    corrector = Corrector.from_checkpoint(ckpt, device="cpu")
+    corrector = Corrector.from_checkpoint(ckpt, device="cpu", ensemble=1, refine_steps=0)
     from_path = corrector.predict(path)
     from_array = corrector.predict(image)
     from_tensor = corrector.predict(torch.from_numpy(image).permute(2, 0, 1).float() / 255.0)
@@ -253,15 +255,18 @@ def test_corrector_api_round_trip(ckpt, tmp_path) -> None:
     np.testing.assert_allclose(from_path.up, from_path.rotation[:, 2], atol=1e-12)
     assert from_path.image.shape == (96, 192, 3) and from_path.image.dtype == np.uint8
     assert from_path.seconds > 0
-    lut = Corrector.from_checkpoint(ckpt, mode="lut").predict(path)
+    lut = Corrector.from_checkpoint(ckpt, mode="lut", ensemble=1, refine_steps=0).predict(path)
     assert lut.image.shape == (64, 128, 3)  # the network's native resolution
     assert (lut.pitch, lut.roll) == pytest.approx((from_path.pitch, from_path.roll), abs=1e-5)
     with pytest.raises(PanoramaError, match="not a 2:1"):
         corrector.predict(image[:, :96])
-    hybrid = Corrector.from_checkpoint(ckpt, method="hybrid", window_deg=10.0).predict(image, return_image=False)
-    assert hybrid.method == "hybrid" and hybrid.confidence is not None and hybrid.image is None
+    hybrid = Corrector.from_checkpoint(ckpt, method="hybrid", ensemble=1, refine_steps=0).predict(
+        image, return_image=False
+    )
+    assert hybrid.method == "hybrid" and 0.0 <= hybrid.confidence <= 1.0 and hybrid.image is None
+    assert hybrid.extra["source"] in ("manhattan", "horizon", "prior")
     prior = np.asarray(up_vector(from_path.pitch, from_path.roll), dtype=float)
-    assert np.degrees(np.arccos(np.clip(prior @ hybrid.up, -1, 1))) <= 10.0 + 1e-6  # stays in the window
+    assert np.degrees(np.arccos(np.clip(prior @ hybrid.up, -1, 1))) <= 45.0 + 1e-6  # within the largest radius
     import upright
 
     assert upright.Corrector is Corrector

@@ -240,10 +240,12 @@ def test_eval_training_free_and_hybrid_methods_on_the_same_tilts(trained_run, tm
     )
     assert 0.0 <= vp["test/coverage"] <= 1.0 and hybrid["test/coverage"] == 1.0 and "test/fallback" in hybrid
     assert (tmp_path / "vp" / "tilts_test.csv").read_text() == (tmp_path / "h" / "tilts_test.csv").read_text()
-    if vp["test/coverage"] > 0:
-        assert "test/up/median" in vp and (tmp_path / "vp" / "predictions_test.csv").is_file()
+    assert "test/up/median" in vp and (tmp_path / "vp" / "estimates_test.csv").is_file()  # over all samples
+    assert vp["test/up/acc@5"] <= vp["test/coverage"] + 1e-6  # a declined sample is a miss
     with pytest.raises(ValueError, match="needs ckpt_path"):
-        evaluate(into(compose_cfg("eval", overrides=[*base, "method=hybrid"]), tmp_path / "x"))
+        evaluate(into(compose_cfg("eval", overrides=base), tmp_path / "x"))
+    with pytest.raises(FileNotFoundError, match="no such checkpoint"):
+        evaluate(into(compose_cfg("eval", overrides=[*base, "method=hybrid", "ckpt_path=/nope.ckpt"]), tmp_path / "y"))
 
 
 @pytest.mark.parametrize("data", ["folder", "sun360", "m3d", "split_list"])

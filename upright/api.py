@@ -15,7 +15,7 @@ its native resolution. ``Corrector.vp()`` is the training-free line/vanishing-po
 
 Checkpoints are read with ``torch.load(weights_only=True)`` (plain data only, no pickled code) and only the
 network is rebuilt from their hyper-parameters: no Lightning or Hydra import is needed, so this runs in a ROS
-node or a notebook. Angles are degrees in the conventions of DESIGN.md §1.
+node or a notebook. Angles are degrees in the conventions of docs/conventions.md §1.
 """
 
 from __future__ import annotations
@@ -32,15 +32,8 @@ import torch
 from torch import Tensor
 
 from upright.data.io import MIN_HEIGHT, PanoramaError, check_panorama_shape, read_rgb, resize_panorama
-from upright.geometry import (
-    correct_bands,
-    erp_to_cube,
-    lut_rotation,
-    rotation_matrix,
-    sample_directions,
-    up_vector,
-    up_vector_to_angles,
-)
+from upright.geometry import correct_bands, rotation_matrix
+from upright.methods.base import DECLINED, Method
 
 __all__ = ["METHODS", "MODES", "Corrector", "DeclinedError", "Prediction", "load_checkpoint", "resolve_device"]
 
@@ -48,7 +41,6 @@ METHODS = ("network", "vp", "hybrid")
 MODES = ("angle", "lut")
 # Output pixels per band of the full-resolution correction (as upright.geometry.sphere.MAX_PIXELS_PER_BAND).
 BAND_PIXELS = 1 << 22
-DECLINED = "declined: too little line evidence"
 
 
 class DeclinedError(RuntimeError):
@@ -60,7 +52,7 @@ class Prediction:
     """One corrected panorama.
 
     Attributes:
-        pitch, roll: the estimated tilt of the camera, degrees (DESIGN.md §1).
+        pitch, roll: the estimated tilt of the camera, degrees (docs/conventions.md §1).
         rotation: ``3×3`` R(pitch, roll) = Ry(p)·Rx(r); the upright image is ``upright(d) = tilted(R·d)``.
         up: ``(3,)`` R·ẑ, where the world's up direction appears in the tilted camera.
         image: the upright panorama, uint8 H×W×3 RGB (full input resolution in ``angle`` mode, the network's
@@ -245,12 +237,10 @@ def correct_uint8(
 
 def _release_pad_buffer(erp: Tensor) -> None:
     """Drop the geometry module's cached column-padded copy of a large image (it keeps one per shape)."""
-    from upright.geometry import sphere
+    from upright.geometry.sphere import release_pad_buffers
 
-    buffers = getattr(sphere, "_PAD_BUFFERS", None)
-    cache = getattr(buffers, "__dict__", {}).get("by_shape")
-    if isinstance(cache, dict) and erp.numel() > BAND_PIXELS:
-        cache.pop((*erp.shape, erp.dtype), None)
+    if erp.numel() > BAND_PIXELS:
+        release_pad_buffers(tuple(erp.shape))
 
 
 def network_input(image: np.ndarray, height: int) -> np.ndarray:
@@ -258,66 +248,81 @@ def network_input(image: np.ndarray, height: int) -> np.ndarray:
     return resize_panorama(image, height)
 
 
-def angles_from_lut(lut: Tensor) -> Tensor:
-    """(pitch, roll) B×2 degrees of the rotation best fitting a LUT (B×3×H×W ≈ R·d)."""
-    return up_vector_to_angles(lut_rotation(lut)[..., :, 2])
-
-
 # -- the corrector -------------------------------------------------------------------------------------------------
 class Corrector:
     """Estimate the tilt of 360° panoramas and produce the upright image.
 
+    ``Corrector()`` is the default: the hybrid method (the shipped real-photo network, rotation-ensembled and
+    refined, settled by the global line evidence) in ``angle`` mode on the CPU.
+
     Args:
+        method: ``"hybrid"`` (default), ``"network"``, ``"vp"``, or a built :class:`upright.methods.Method`;
+            with a ``network`` module, the method built around it.
         network: an :class:`upright.models.UprightNet` (or any module with ``img_height`` whose
-            ``forward(erp, cube)`` returns "angles" and/or "lut"); ``None`` for ``method="vp"``.
-        method: ``network``, ``vp`` (training-free lines/vanishing points) or ``hybrid`` (network prior refined
-            by :func:`upright.classical.refine_with_prior`).
+            ``forward(erp, cube)`` returns "angles" and/or "lut"); ``None`` = the shipped weights.
         mode: ``angle`` (correct the original at full resolution by the estimated angles) or ``lut`` (the
             network's generated upright panorama at its native resolution).
         device: ``auto``, ``cpu``, ``cuda``, ``cuda:1``, ...
-        window_deg: hybrid search radius around the network's answer, degrees.
-        vp: :class:`upright.classical.VPConfig` overrides for ``vp``/``hybrid``.
         source: where the network came from (for messages).
+        options: fields of the method's network (``checkpoint``, ``ensemble``, ``refine_steps``, ...) or, for
+            ``vp``/``hybrid``, ``vp`` (:class:`upright.classical.VPConfig` fields) and ``max_radius_deg``.
     """
 
     def __init__(
         self,
         network: torch.nn.Module | None = None,
         *,
-        method: str = "network",
+        method: str | Method = "hybrid",
         mode: str = "angle",
         device: str | torch.device | None = "cpu",
-        window_deg: float = 10.0,
-        vp: Mapping[str, Any] | None = None,
         source: str | None = None,
+        **options: Any,
     ) -> None:
-        if method not in METHODS:
-            raise ValueError(f"method={method!r}: choose one of {METHODS}")
+        from upright.methods import METHOD_NAMES, build_method, method_config
+
         if mode not in MODES:
             raise ValueError(f"mode={mode!r}: choose one of {MODES}")
-        if method != "vp" and network is None:
-            raise ValueError(f"method={method} needs a trained network (Corrector.from_checkpoint(PATH))")
-        if method == "vp" and mode == "lut":
-            raise ValueError("mode=lut needs a network with a LUT head; the training-free method vp has none")
         self.device = resolve_device(device)
-        self.method, self.mode, self.source = method, mode, source
-        self.window_deg = float(window_deg)
-        self.net = network.to(self.device).eval() if network is not None else None
-        self.img_height = int(getattr(network, "img_height", 0)) if network is not None else None
-        self._vp_overrides = dict(vp or {})
-        self._vp_config = None
-        self.has_angles = self.has_lut = False
-        if self.net is not None:
-            heads = getattr(self.net, "heads", None)
-            if isinstance(heads, torch.nn.ModuleDict):
-                self.has_angles, self.has_lut = "angle" in heads, "lut" in heads
-            else:  # any other module: look at what it returns
-                h = self.img_height
-                with torch.no_grad():
-                    outputs = self._outputs(torch.zeros(1, 3, h, 2 * h, device=self.device))
-                self.has_angles, self.has_lut = "angles" in outputs, "lut" in outputs
-            if mode == "lut" and not self.has_lut:
-                raise ValueError(f"mode=lut: the network of {source or 'this model'} has no LUT head (variant)")
+        if isinstance(method, str):
+            if method not in METHOD_NAMES:
+                raise ValueError(f"method={method!r}: choose one of {METHOD_NAMES}")
+            if method == "vp" and mode == "lut":
+                raise ValueError("mode=lut needs a network with a LUT head; the training-free method vp has none")
+            config = method_config(method)
+            for key in ("vp", "max_radius_deg"):
+                if key in options:
+                    if key not in config:
+                        raise ValueError(f"method={method} takes no {key!r}")
+                    config[key] = options.pop(key)
+            if network is not None:
+                from upright.methods import NetworkMethod
+
+                node = config if method == "network" else config["prior"]
+                defaults = {k: node[k] for k in ("ensemble", "refine_steps", "batch_size")}
+                net_method = NetworkMethod(
+                    network=network, device=self.device, generate=mode == "lut", **{**defaults, **options}
+                )
+                net_method.source = source or net_method.source
+                if method == "network":
+                    built: Method = net_method
+                else:
+                    built = _hybrid(net_method, config)
+            elif method == "vp":
+                if options:
+                    raise ValueError(f"method=vp (training-free) takes no {sorted(options)}")
+                built = build_method(config)
+            else:
+                built = build_method(config, device=str(self.device), generate=mode == "lut" or None, **options)
+        else:
+            built = method.to(self.device)
+        self.method = built
+        self.mode = mode
+        self.net = getattr(built, "network", None)
+        net_method = built if hasattr(built, "img_height") else getattr(built, "prior", None)
+        self.img_height = getattr(net_method, "img_height", None)
+        self.source = source or getattr(net_method, "source", None)
+        if mode == "lut" and not getattr(net_method, "generate", False):
+            raise ValueError(f"mode=lut: the network of {self.source or 'this model'} has no LUT head (variant)")
 
     @classmethod
     def from_checkpoint(
@@ -327,59 +332,25 @@ class Corrector:
         *,
         preset: str | None = None,
         variant: str | None = None,
+        method: str = "network",
         **kwargs: Any,
     ) -> Corrector:
         """A corrector around the network of a training checkpoint (``torch.load(weights_only=True)``).
 
         ``preset`` / ``variant`` are optional expectations (a checkpoint of another one raises ``ValueError``
-        naming both); ``kwargs`` go to :class:`Corrector` (``method``, ``mode``, ``window_deg``, ``vp``).
+        naming both); ``kwargs`` go to :class:`Corrector` (``mode``, ``ensemble``, ``refine_steps``, ``vp``, ...).
         """
         net, _ = load_checkpoint(path, preset=preset, variant=variant)
-        return cls(net, device=device, source=str(path), **kwargs)
+        return cls(net, method=method, device=device, source=str(path), **kwargs)
 
     @classmethod
     def vp(cls, device: str | torch.device | None = "cpu", **kwargs: Any) -> Corrector:
         """The training-free line / vanishing-point method (no checkpoint); declines weak evidence."""
         return cls(None, method="vp", device=device, **kwargs)
 
-    # -- internals ---------------------------------------------------------------------------------------------
-    def _outputs(self, erp: Tensor) -> dict[str, Tensor]:
-        cube = erp_to_cube(erp, self.img_height // 2)
-        return self.net(erp, cube)
-
     @property
-    def vp_config(self) -> Any:
-        """The :class:`upright.classical.VPConfig` of the line method."""
-        if self._vp_config is None:
-            from upright.classical import VPConfig
-
-            self._vp_config = VPConfig(**self._vp_overrides)
-        return self._vp_config
-
-    def _network(self, images: Sequence[np.ndarray]) -> tuple[Tensor, Tensor | None, Tensor]:
-        """(angles B×2 on CPU, generated upright B×3×h×w or None, network inputs B×3×h×w) for uint8 RGB images."""
-        h = self.img_height
-        batch = np.stack([network_input(image, h) for image in images])  # B×h×2h×3 uint8
-        erp = torch.from_numpy(batch).to(self.device).permute(0, 3, 1, 2).float().div_(255.0).contiguous()
-        with torch.no_grad():
-            outputs = self._outputs(erp)
-            lut = outputs.get("lut")
-            angles = outputs["angles"] if "angles" in outputs else angles_from_lut(lut.float())
-            generated = None
-            if self.mode == "lut":
-                generated = sample_directions(erp, lut.to(erp.dtype)).clamp_(0, 1)
-        return angles.float().cpu(), generated, erp
-
-    def _line_method(self, image: np.ndarray, prior: tuple[float, float] | None) -> tuple[float, float, float]:
-        from upright.classical import estimate_up, refine_with_prior
-
-        if prior is None:
-            result = estimate_up(image, config=self.vp_config)
-            if result is None:
-                raise DeclinedError(DECLINED)
-        else:
-            result = refine_with_prior(image, *prior, window_deg=self.window_deg, config=self.vp_config)
-        return float(result.pitch), float(result.roll), float(result.confidence)
+    def method_name(self) -> str:
+        return self.method.name
 
     # -- public ------------------------------------------------------------------------------------------------
     def load(self, source: str | Path | np.ndarray | Tensor) -> tuple[np.ndarray, str | None]:
@@ -417,82 +388,56 @@ class Corrector:
     def predict_arrays(self, images: Sequence[np.ndarray], *, return_image: bool = True) -> list[Prediction]:
         """Predictions for uint8 H×W×3 RGB panoramas already loaded (checked 2:1, at least 8 pixels high).
 
-        The line method may raise :class:`DeclinedError` for an image; use :meth:`estimate` per image to
-        handle that per file.
+        Raises :class:`DeclinedError` for an image the line method declines; use :meth:`estimate` to handle
+        that per image.
         """
-        estimates = self.estimate(images)
         results = []
-        for image, (pitch, roll, confidence, generated) in zip(images, estimates, strict=True):
-            results.append(self.finish(image, pitch, roll, confidence, generated, return_image=return_image))
+        for image, estimate in zip(images, self.estimate(images), strict=True):
+            if not estimate.answered:
+                raise DeclinedError(DECLINED)
+            results.append(self.finish(image, estimate, return_image=return_image))
         return results
 
-    def estimate(
-        self, images: Sequence[np.ndarray], *, errors: list[Exception | None] | None = None
-    ) -> list[tuple[float, float, float | None, np.ndarray | None]]:
-        """(pitch, roll, confidence, generated uint8 image or None) per uint8 RGB panorama.
-
-        With ``errors`` (a list), a declined line-method answer is recorded there (``None`` elsewhere) and its
-        entry is ``(nan, nan, None, None)`` instead of raising.
-        """
+    def estimate(self, images: Sequence[np.ndarray]) -> list[Any]:
+        """One :class:`upright.methods.Estimate` per uint8 RGB panorama (an unanswered one where declined)."""
         for k, image in enumerate(images):
             if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8:
                 raise PanoramaError(f"image {k}: expected uint8 H×W×3 RGB, got {image.dtype} {image.shape}")
             if image.shape[0] < MIN_HEIGHT:
                 raise PanoramaError(f"image {k}: {image.shape[1]}×{image.shape[0]} is too small")
-        n = len(images)
-        angles: list[tuple[float, float]] = [(math.nan, math.nan)] * n
-        generated: list[np.ndarray | None] = [None] * n
-        confidence: list[float | None] = [None] * n
-        if self.net is not None and n:
-            net_angles, upright, _ = self._network(images)
-            angles = [tuple(row) for row in net_angles.tolist()]
-            if upright is not None:
-                u8 = upright.mul_(255.0).round_().to(torch.uint8).permute(0, 2, 3, 1).cpu().numpy()
-                generated = list(u8)
-        if self.method in ("vp", "hybrid"):
-            for k, image in enumerate(images):
-                prior = angles[k] if self.method == "hybrid" else None
-                try:
-                    pitch, roll, conf = self._line_method(image, prior)
-                except DeclinedError as error:
-                    if errors is None:
-                        raise
-                    errors.append(error)
-                    continue
-                angles[k], confidence[k] = (pitch, roll), conf
-                if errors is not None:
-                    errors.append(None)
-        elif errors is not None:
-            errors.extend([None] * n)
-        return [(p, r, c, g) for (p, r), c, g in zip(angles, confidence, generated, strict=True)]
+        return self.method.estimate(list(images)) if images else []
 
-    def finish(
-        self,
-        image: np.ndarray,
-        pitch: float,
-        roll: float,
-        confidence: float | None = None,
-        generated: np.ndarray | None = None,
-        *,
-        return_image: bool = True,
-    ) -> Prediction:
-        """The :class:`Prediction` of estimated angles: rotation, up vector and (optionally) the upright image."""
-        rotation = rotation_matrix(float(pitch), float(roll)).double().numpy()
-        up = up_vector(float(pitch), float(roll)).double().numpy()
+    def finish(self, image: np.ndarray, estimate: Any, *, return_image: bool = True) -> Prediction:
+        """The :class:`Prediction` of an answered estimate: rotation, up vector and (optionally) the upright image."""
+        pitch, roll = float(estimate.pitch), float(estimate.roll)
+        rotation = rotation_matrix(pitch, roll).double().numpy()
         upright = None
         if return_image:
-            upright = generated if self.mode == "lut" else correct_uint8(image, pitch, roll, device=self.device)
+            upright = (
+                estimate.generated if self.mode == "lut" else correct_uint8(image, pitch, roll, device=self.device)
+            )
+        extra = {"source": estimate.source}
+        if math.isfinite(estimate.sigma_deg):
+            extra["sigma_deg"] = round(float(estimate.sigma_deg), 3)
         return Prediction(
-            pitch=float(pitch),
-            roll=float(roll),
+            pitch=pitch,
+            roll=roll,
             rotation=rotation,
-            up=up,
+            up=np.asarray(estimate.up, dtype=np.float64),
             image=upright,
-            method=self.method,
+            method=self.method.name,
             mode=self.mode,
-            confidence=confidence,
+            confidence=float(estimate.confidence),
+            extra=extra,
         )
 
     def __repr__(self) -> str:
-        what = f"img_height={self.img_height}" if self.net is not None else "training-free"
-        return f"Corrector(method={self.method!r}, mode={self.mode!r}, device={str(self.device)!r}, {what})"
+        what = f"img_height={self.img_height}" if self.img_height else "training-free"
+        return f"Corrector(method={self.method.name!r}, mode={self.mode!r}, device={str(self.device)!r}, {what})"
+
+
+def _hybrid(prior: Any, config: Mapping[str, Any]) -> Any:
+    """A hybrid method around an already built network method (``config``: hybrid.yaml without its prior)."""
+    from upright.methods import HybridMethod
+
+    return HybridMethod(prior, vp=config.get("vp"), max_radius_deg=float(config.get("max_radius_deg", 45.0)))

@@ -20,31 +20,11 @@ from torch import Tensor
 from upright.geometry import correct, sample_directions
 from upright.losses import UprightLoss
 from upright.metrics import FID, AngleMetrics, ImageMetrics, LPIPSMetric
+from upright.metrics.records import sample_ids, write_predictions
 from upright.models import build_network
 
 log = logging.getLogger(__name__)
 SPLITS = ("val", "test")
-PREDICTION_FIELDS = ("index", "source", "gt_pitch", "gt_roll", "pred_pitch", "pred_roll", "angle_error", "up_error")
-
-
-def write_predictions(path: str | Path, samples: list[tuple[int, str]], per_sample: Mapping[str, Tensor]) -> Path:
-    """Per-sample test predictions (degrees) as CSV, for plots and for comparing methods on the same tilts.
-
-    ``samples``: (index, source) of every scored sample, in the order of ``per_sample`` (see
-    :meth:`upright.metrics.AngleMetrics.per_sample`); a sample without prediction (declined) has no row.
-    """
-    import csv
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    pred, target = per_sample["pred"].tolist(), per_sample["target"].tolist()
-    angle, up = per_sample["angle"].tolist(), per_sample["up"].tolist()
-    with path.open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(PREDICTION_FIELDS)
-        for (index, source), p, t, a, u in zip(samples, pred, target, angle, up, strict=True):
-            writer.writerow([index, source, *(f"{v:.4f}" for v in (*t, *p, a, u))])
-    return path
 
 
 def plain(value: Any) -> Any:
@@ -65,16 +45,8 @@ def plain(value: Any) -> Any:
     return value
 
 
-def sample_ids(batch: Mapping[str, Any]) -> list[tuple[int, str]]:
-    """(index, source) of every sample of a collated batch (missing keys give -1 / "")."""
-    n = batch["erp"].shape[0]
-    indices = batch.get("index", [-1] * n)
-    indices = indices.tolist() if isinstance(indices, Tensor) else list(indices)
-    return list(zip(indices, batch.get("source", [""] * n), strict=True))
-
-
 class UprightSystem(L.LightningModule):
-    """Multi-task upright estimation: network, Eq. 16 loss, DESIGN.md §6 metrics per split, optimiser.
+    """Multi-task upright estimation: network, Eq. 16 loss, docs/conventions.md §6 metrics per split, optimiser.
 
     Args:
         network: keyword arguments of :func:`upright.models.build_network` (``preset``, ``variant``,

@@ -4,7 +4,7 @@ Real photos: the ``--split`` (default ``dev``) of ``--root`` (``SPLITS.md`` ther
 ±K (K in ``--ranges``) by ``TiltSampler(K, K, seed=--seed)``; indoor/outdoor from the in/out column of
 ``SOURCES.md``. Synthetic: ``--synthetic-count`` scenes per kind (indoor, outdoor, sparse). Reported per
 group and range: coverage (fraction answered) and, over the answered samples, acc@1/2/5/12 and the median of
-``paper_angle_error`` and ``up_vector_error`` (DESIGN.md §6). The hybrid (:func:`refine_with_prior`) is scored
+``paper_angle_error`` and ``up_vector_error`` (docs/conventions.md §6). The hybrid (:func:`refine_with_prior`) is scored
 against its prior, truth + N(0, ``--prior-noise``°) per angle. Seconds per panorama are measured at
 ``--height``×2·``--height`` on one thread (``torch.set_num_threads(1)``, ``cv2.setNumThreads(1)``).
 
@@ -42,7 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--height", type=int, default=512, help="ERP height the panoramas are loaded at")
     parser.add_argument("--synthetic-count", type=int, default=10, help="synthetic scenes per kind (0: skip)")
     parser.add_argument("--prior-noise", type=float, default=3.0, help="hybrid prior noise σ, degrees")
-    parser.add_argument("--window", type=float, default=10.0, help="hybrid search window, degrees")
+    parser.add_argument("--prior-sigma", type=float, default=5.0, help="hybrid: the prior's expected error, degrees")
     parser.add_argument("--seed", type=int, default=0, help="seed of the tilts and the prior noise")
     parser.add_argument("--json", default=None, help="also save the numbers here")
 
@@ -95,7 +95,7 @@ def _evaluate(image: np.ndarray, gt: tuple[float, float], rng: np.random.Generat
     result = estimate_up(tilted, config=VPConfig())
     seconds = time.perf_counter() - t0
     prior = (gt[0] + rng.normal(0.0, args.prior_noise), gt[1] + rng.normal(0.0, args.prior_noise))
-    hybrid = refine_with_prior(tilted, *prior, window_deg=args.window)
+    hybrid = refine_with_prior(tilted, *prior, prior_sigma_deg=args.prior_sigma)
     return {
         "gt": gt,
         "vp": None if result is None else (result.pitch, result.roll),

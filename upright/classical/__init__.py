@@ -2,11 +2,11 @@
 
     >>> from upright.classical import estimate_up, refine_with_prior
     >>> result = estimate_up(tilted_erp)            # VPResult | None (declined)
-    >>> hybrid = refine_with_prior(tilted_erp, prior_pitch, prior_roll, window_deg=10)
+    >>> hybrid = refine_with_prior(tilted_erp, prior_pitch, prior_roll, prior_sigma_deg=10)
 
 Segments are detected on the cube faces (LSD, else Canny + Hough), lifted to great-circle normals, and the
 vertical vanishing direction is found by RANSAC over pairs plus least squares on the inliers, inside a
-Manhattan frame (see :mod:`upright.classical.vp`). Angles are degrees in the convention of DESIGN.md §1.
+Manhattan frame (see :mod:`upright.classical.vp`). Angles are degrees in the convention of docs/conventions.md §1.
 """
 
 from upright.classical.lines import Segments, extract_segments, has_lsd

@@ -31,7 +31,7 @@ class Segments:
     """Line segments on the sphere.
 
     Attributes:
-        a: ``M×3`` unit ray of the first endpoint (tilted-camera frame of DESIGN.md §1).
+        a: ``M×3`` unit ray of the first endpoint (tilted-camera frame of docs/conventions.md §1).
         b: ``M×3`` unit ray of the second endpoint.
         normals: ``M×3`` unit normals of the segments' great circles.
         lengths: ``M`` angular lengths, radians.

@@ -33,9 +33,10 @@ Known limit: beyond 45° of total tilt the vertical/horizontal choice rests on t
 fails on scenes without a bright top (then usually with a ~90° error); inside ±30° (|p|, |r| ≤ 30) the
 zenith rule is exact.
 
-:func:`refine_with_prior` (hybrid): the same RANSAC + least squares, restricted to directions within
-``window_deg`` of a prior (e.g. a network's estimate); it falls back to the prior (``fallback=True``) when the
-line evidence in the window is weak or the refined direction leaves the window.
+:func:`refine_with_prior` (hybrid): every candidate vertical of the global line evidence (Manhattan axes,
+further vanishing directions, the horizon, the best direction near the prior), oriented and picked by a prior
+(e.g. a network's estimate) within an acceptance radius set by the prior's expected error; it falls back to
+the prior (``fallback=True``) only when no candidate near it has enough evidence.
 """
 
 from __future__ import annotations
@@ -51,7 +52,15 @@ from torch import Tensor
 from upright.classical.lines import Segments, erp_gray, extract_segments
 from upright.geometry import erp_directions, up_vector, up_vector_to_angles
 
-__all__ = ["VPConfig", "VPResult", "estimate_up", "refine_with_prior", "vertical_evidence"]
+__all__ = [
+    "VPConfig",
+    "VPResult",
+    "choose_with_prior",
+    "estimate_up",
+    "line_candidates",
+    "refine_with_prior",
+    "vertical_evidence",
+]
 
 
 @dataclass(frozen=True)
@@ -77,6 +86,9 @@ class VPConfig:
         horizon_deg: angle between a segment's normal and the horizon's normal under which it lies on it.
         min_horizon_coverage: least fraction of the horizon circle covered by its segments for a candidate.
         min_confidence: answers under this confidence are declined (``None``).
+        prior_min_inliers, prior_min_support, prior_min_spread, prior_min_horizon_coverage: the lower bars of
+            the hybrid (:func:`refine_with_prior`): a candidate that a prior already points at needs less
+            evidence than one chosen from scratch.
         seed: RNG seed of the RANSAC draws (the estimate is deterministic).
     """
 
@@ -97,6 +109,10 @@ class VPConfig:
     horizon_deg: float = 1.0
     min_horizon_coverage: float = 0.5
     min_confidence: float = 0.3
+    prior_min_inliers: int = 5
+    prior_min_support: float = 1.0
+    prior_min_spread: float = 0.05
+    prior_min_horizon_coverage: float = 0.3
     seed: int = 0
 
 
@@ -105,7 +121,7 @@ class VPResult:
     """An up-direction estimate.
 
     Attributes:
-        pitch, roll: degrees, DESIGN.md §1 (``up == up_vector(pitch, roll)``).
+        pitch, roll: degrees, docs/conventions.md §1 (``up == up_vector(pitch, roll)``).
         up: ``(3,)`` unit up vector R·ẑ in the tilted camera frame.
         confidence: in [0, 1]; higher is more trustworthy.
         inliers: number of segments supporting the vertical direction.
@@ -303,8 +319,12 @@ def _to_result(
     fallback: bool = False,
     axes: np.ndarray | None = None,
     source: str = "manhattan",
+    orient: np.ndarray | None = None,
 ) -> VPResult:
-    v = v * (1.0 if v[2] >= 0 else -1.0)  # u_z = cos p cos r ≥ 0 for |p|, |r| ≤ 90°
+    # Without a prior: u_z = cos p cos r ≥ 0 for |p|, |r| ≤ 90°; with one, the sign closer to it (near ±90°
+    # of tilt the z sign is no guide).
+    reference = orient if orient is not None else np.array([0.0, 0.0, 1.0])
+    v = v * (1.0 if v @ reference >= 0 else -1.0)
     pitch, roll = up_vector_to_angles(torch.as_tensor(v, dtype=torch.float64)).tolist()
     return VPResult(
         pitch=float(pitch),
@@ -345,7 +365,7 @@ def estimate_up(erp: np.ndarray | Tensor, *, config: VPConfig | None = None) -> 
         config: estimator settings (:class:`VPConfig`).
 
     Returns:
-        :class:`VPResult` with pitch, roll (degrees, DESIGN.md §1) or ``None`` (declined).
+        :class:`VPResult` with pitch, roll (degrees, docs/conventions.md §1) or ``None`` (declined).
     """
     config = config or VPConfig()
     small, segs = _segments(erp, config)
@@ -389,34 +409,48 @@ def refine_with_prior(
     prior_pitch: float,
     prior_roll: float,
     *,
-    window_deg: float = 10.0,
+    prior_sigma_deg: float = 10.0,
+    max_radius_deg: float = 45.0,
     config: VPConfig | None = None,
 ) -> VPResult:
-    """Hybrid estimate: refine a prior (e.g. a network's pitch, roll) with the line evidence near it.
+    """Hybrid estimate: the vertical direction of the GLOBAL line evidence that the prior (e.g. a network's
+    pitch, roll) picks out.
 
-    Only directions within `window_deg` of the prior up vector are hypothesised (pairs of segments whose great
-    circles pass within the window), scored and refined by least squares. When the refined direction leaves
-    the window or its evidence is too weak (same thresholds as :func:`estimate_up`, without the
-    vertical-axis choice, which the prior settles), a horizon whose normal lies in the window is tried;
-    failing both, the prior is returned with ``fallback=True``, ``source="prior"`` and confidence 0.
+    Every candidate vertical over the whole panorama (:func:`line_candidates`: Manhattan axes, further
+    vanishing directions, the horizon's normal, and the best direction near the prior) is oriented by the
+    prior (the sign closer to it, never by the sign of its z component) and may answer when it lies within
+    the acceptance radius ``clip(3·prior_sigma_deg, 10°, max_radius_deg)`` of the prior: the wrong Manhattan
+    axes lie 90° from the vertical, so a prior within ~45° tells them apart, and a sure prior (small σ)
+    narrows the radius so that weak, stray directions cannot pull it away. Among the candidates with enough
+    evidence (the ``prior_min_*`` thresholds of :class:`VPConfig`) the one with the largest
+    ``(strength + frame) × exp(−θ²/2s²)`` wins (θ its angle to the prior, s = 1.5·max(σ, 5°), ``frame`` the
+    strength of the pair of orthogonal candidates orthogonal to it, or half that of a single one: a vertical
+    has two horizontal Manhattan axes, a stray direction of a few clutter lines at most one), polished by the
+    frame's cross product. Only when no candidate qualifies is the prior returned,
+    with ``fallback=True``, ``source="prior"`` and confidence 0.
 
     Args:
         erp: the tilted panorama (see :func:`estimate_up`).
         prior_pitch, prior_roll: the prior, degrees.
-        window_deg: search radius around the prior up vector, degrees.
+        prior_sigma_deg: the prior's expected error, degrees (a calibrated network gives one per image).
+        max_radius_deg: the largest acceptance radius, degrees.
         config: estimator settings.
     """
     config = config or VPConfig()
-    _, segs = _segments(erp, config)
-    return _refine_from_segments(segs, prior_pitch, prior_roll, window_deg, config)
+    small, segs = _segments(erp, config)
+    u0 = up_vector(float(prior_pitch), float(prior_roll)).double().numpy()
+    result = choose_with_prior(segs, small, u0, prior_sigma_deg, max_radius_deg, config)
+    if result.fallback:  # the prior exactly as given
+        result.pitch, result.roll = float(prior_pitch), float(prior_roll)
+    return result
 
 
-def _fallback(prior_pitch: float, prior_roll: float, segments: int) -> VPResult:
-    u = up_vector(float(prior_pitch), float(prior_roll)).double().numpy()
+def _fallback(u0: np.ndarray, segments: int) -> VPResult:
+    pitch, roll = up_vector_to_angles(torch.as_tensor(u0, dtype=torch.float64)).tolist()
     return VPResult(
-        pitch=float(prior_pitch),
-        roll=float(prior_roll),
-        up=u,
+        pitch=float(pitch),
+        roll=float(roll),
+        up=u0.astype(np.float64),
         confidence=0.0,
         inliers=0,
         segments=segments,
@@ -425,48 +459,148 @@ def _fallback(prior_pitch: float, prior_roll: float, segments: int) -> VPResult:
     )
 
 
-def _horizon_near(segs: Segments, u0: np.ndarray, cos_win: float, config: VPConfig) -> VPResult | None:
-    """A horizon (one great circle of segments) whose normal lies within the window around u0, if any."""
-    near = np.abs(segs.normals @ u0) > cos_win
-    if not config.horizon or near.sum() < config.min_inliers:
+def _vanishing_directions(segs: Segments, config: VPConfig, rng: np.random.Generator, count: int) -> list[_Candidate]:
+    """Up to ``count`` distinct vanishing directions by sequential RANSAC: find the best-supported direction,
+    refine it by least squares, remove its inliers, repeat."""
+    sin_thr = math.sin(math.radians(config.inlier_deg))
+    remaining = np.ones(len(segs), bool)
+    found: list[_Candidate] = []
+    for _ in range(count):
+        idx = np.flatnonzero(remaining)
+        if idx.size < max(2, config.min_inliers):
+            break
+        hyps = _pair_hypotheses(segs.normals[idx], segs.lengths[idx], config.hypotheses, rng)
+        if hyps.shape[0] == 0:
+            break
+        v = hyps[int(np.argmax(_support(segs.normals[idx], segs.lengths[idx], hyps, sin_thr)))]
+        v, mask, spread = _refine(segs.normals, segs.lengths, v, sin_thr, config.refine_iterations)
+        if not (mask & remaining).any():
+            break
+        found.append(_Candidate(v, "manhattan", float(segs.lengths[mask].sum()), int(mask.sum()), spread))
+        remaining &= ~mask
+    return found
+
+
+def _near_prior(segs: Segments, u0: np.ndarray, radius_deg: float, config: VPConfig) -> _Candidate | None:
+    """The best-supported direction within ``radius_deg`` of u0 (pairs of segments whose great circles pass
+    near it), refined by least squares: the vertical when its lines are too few to win globally."""
+    sin_thr = math.sin(math.radians(config.inlier_deg))
+    near = np.abs(segs.normals @ u0) < math.sin(math.radians(min(radius_deg + config.inlier_deg, 90.0)))
+    if near.sum() < max(2, config.min_inliers):
+        return None
+    normals, weights = segs.normals[near], segs.lengths[near]
+    hyps = _pair_hypotheses(normals, weights, config.hypotheses, np.random.default_rng(config.seed))
+    hyps = hyps * np.where(hyps @ u0 >= 0, 1.0, -1.0)[:, None]
+    hyps = np.concatenate([hyps[hyps @ u0 >= math.cos(math.radians(radius_deg))], u0[None]])
+    v = hyps[int(np.argmax(_support(normals, weights, hyps, sin_thr)))]
+    v, mask, spread = _refine(segs.normals, segs.lengths, v, sin_thr, config.refine_iterations)
+    return _Candidate(v, "manhattan", float(segs.lengths[mask].sum()), int(mask.sum()), spread)
+
+
+def _horizon_near(segs: Segments, u0: np.ndarray, radius_deg: float, config: VPConfig) -> _Candidate | None:
+    """The horizon among the segments that could lie on a great circle whose normal is within ``radius_deg``
+    of u0 (a faint horizon that a stronger, unrelated circle would hide globally)."""
+    near = np.abs(segs.normals @ u0) > math.cos(math.radians(radius_deg + config.horizon_deg))
+    if not config.horizon or near.sum() < 2:
         return None
     subset = Segments(segs.a[near], segs.b[near], segs.normals[near], segs.lengths[near], segs.face[near])
-    found = _horizon(subset, config, np.random.default_rng(config.seed))
-    if found is None or found.quality < config.min_horizon_coverage or abs(found.v @ u0) < cos_win:
-        return None
-    if found.count < config.min_inliers or found.support < config.min_support:
-        return None
-    confidence = _confidence(found, 1.0, config)
-    if confidence < config.min_confidence:
-        return None
-    return _to_result(found.v, confidence, found.count, len(segs), found.support, source="horizon")
+    return _horizon(subset, config, np.random.default_rng(config.seed))
 
 
-def _refine_from_segments(
-    segs: Segments, prior_pitch: float, prior_roll: float, window_deg: float, config: VPConfig
-) -> VPResult:
-    u0 = up_vector(float(prior_pitch), float(prior_roll)).double().numpy()
+def line_candidates(
+    segs: Segments, config: VPConfig, *, prior: np.ndarray | None = None, radius_deg: float = 45.0
+) -> list[_Candidate]:
+    """Every candidate vertical direction of the global line evidence, distinct within 3°: the Manhattan
+    frame's axes, further vanishing directions (sequential RANSAC), the horizon's normal (one great circle
+    holding many segments) and, with a ``prior``, the best-supported direction within ``radius_deg`` of it."""
+    rng = np.random.default_rng(config.seed)
     sin_thr = math.sin(math.radians(config.inlier_deg))
-    cos_win = math.cos(math.radians(window_deg))
-    # segments whose great circle passes within the window: |n·u0| < sin(window + threshold)
-    near = np.abs(segs.normals @ u0) < math.sin(math.radians(min(window_deg + config.inlier_deg, 90.0)))
-    if near.sum() >= config.min_inliers:
-        normals, weights = segs.normals[near], segs.lengths[near]
-        rng = np.random.default_rng(config.seed)
-        hyps = _pair_hypotheses(normals, weights, config.hypotheses, rng)
-        hyps = hyps * np.sign(hyps @ u0)[:, None]
-        hyps = np.concatenate([hyps[hyps @ u0 >= cos_win], u0[None]])
-        scores = _support(normals, weights, hyps, sin_thr)
-        v = hyps[int(np.argmax(scores))]
-        v, mask, spread = _refine(normals, weights, v, sin_thr, config.refine_iterations)
-        support, count = float(weights[mask].sum()), int(mask.sum())
-        strong = count >= config.min_inliers and support >= config.min_support and spread >= config.min_spread
-        if strong and v @ u0 >= cos_win:
-            confidence = _confidence(_Candidate(v, "manhattan", support, count, spread), 1.0, config)
-            if confidence >= config.min_confidence:
-                return _to_result(v, confidence, count, len(segs), support)
-    horizon = _horizon_near(segs, u0, cos_win, config)
-    return horizon if horizon is not None else _fallback(prior_pitch, prior_roll, len(segs))
+    pool: list[_Candidate] = []
+    if len(segs) >= max(2, config.min_inliers):
+        for axis in _manhattan_frame(segs.normals, segs.lengths, config, rng):
+            v, mask, spread = _refine(segs.normals, segs.lengths, axis, sin_thr, config.refine_iterations)
+            pool.append(_Candidate(v, "manhattan", float(segs.lengths[mask].sum()), int(mask.sum()), spread))
+        pool.extend(_vanishing_directions(segs, config, rng, count=6))
+        if config.horizon:
+            horizon = _horizon(segs, config, rng)
+            if horizon is not None:
+                pool.append(horizon)
+        if prior is not None:
+            near = _near_prior(segs, prior, radius_deg, config)
+            if near is not None:
+                pool.append(near)
+            horizon = _horizon_near(segs, prior, radius_deg, config)
+            if horizon is not None:
+                pool.append(horizon)
+    distinct: list[_Candidate] = []
+    for c in sorted(pool, key=lambda c: c.support, reverse=True):
+        if all(abs(float(c.v @ d.v)) < math.cos(math.radians(3.0)) for d in distinct):
+            distinct.append(c)
+    return distinct
+
+
+def _qualifies(c: _Candidate, config: VPConfig) -> bool:
+    """Enough evidence for a hybrid answer (the ``prior_min_*`` thresholds)."""
+    if c.count < config.prior_min_inliers or c.support < config.prior_min_support:
+        return False
+    if c.source == "horizon":
+        return c.quality >= config.prior_min_horizon_coverage
+    return c.quality >= config.prior_min_spread
+
+
+def _frame_support(
+    v: np.ndarray, candidates: list[_Candidate], strengths: list[float], sin_orthogonal: float
+) -> tuple[float, tuple[np.ndarray, np.ndarray] | None]:
+    """How well ``v`` completes a Manhattan frame: the weaker strength of the best pair of mutually orthogonal
+    candidates both orthogonal to it (and that pair), else half the strength of the best single one."""
+    orthogonal = [
+        (d.v, s) for d, s in zip(candidates, strengths, strict=True) if s > 0 and abs(float(d.v @ v)) < sin_orthogonal
+    ]
+    single = 0.5 * max((s for _, s in orthogonal), default=0.0)
+    best, pair = single, None
+    for i, (a, sa) in enumerate(orthogonal):
+        for b, sb in orthogonal[i + 1 :]:
+            if abs(float(a @ b)) < sin_orthogonal and min(sa, sb) > best:
+                best, pair = min(sa, sb), (a, b)
+    return min(best, 1.0), pair
+
+
+def choose_with_prior(
+    segs: Segments,
+    small: np.ndarray | None,
+    u0: np.ndarray,
+    prior_sigma_deg: float,
+    max_radius_deg: float,
+    config: VPConfig,
+) -> VPResult:
+    """The hybrid choice of :func:`refine_with_prior` on already extracted segments (u0: unit prior up)."""
+    u0 = _unit(np.asarray(u0, dtype=np.float64))
+    sigma = max(float(prior_sigma_deg), 0.5)
+    radius = float(np.clip(3.0 * sigma, 10.0, max_radius_deg))
+    spread_deg = 1.5 * max(sigma, 5.0)
+    best, best_score = None, 0.0
+    candidates = line_candidates(segs, config, prior=u0, radius_deg=radius)
+    strengths = [_confidence(c, 1.0, config) if _qualifies(c, config) else 0.0 for c in candidates]
+    sin_orthogonal = math.sin(math.radians(3.0))
+    for c, strength in zip(candidates, strengths, strict=True):
+        v = c.v if float(c.v @ u0) >= 0 else -c.v  # orient by the prior
+        theta = math.degrees(math.acos(min(1.0, float(v @ u0))))
+        if theta > radius or strength <= 0.0:
+            continue
+        # A true vertical is orthogonal to two orthogonal horizontal Manhattan axes; a stray direction of a few
+        # clutter lines is at most orthogonal to one.
+        frame, pair = _frame_support(c.v, candidates, strengths, sin_orthogonal)
+        score = (strength + frame) * math.exp(-0.5 * (theta / spread_deg) ** 2)
+        if score > best_score:
+            if pair is not None and frame >= 0.5:  # polish with the frame: v ⟂ both horizontal axes
+                cross = _unit(np.cross(pair[0], pair[1]))
+                cross = cross if float(cross @ v) >= 0 else -cross
+                v = _unit(strength * v + frame * cross)
+            best, best_score = _Candidate(v, c.source, c.support, c.count, c.quality), score
+    if best is None:
+        return _fallback(u0, len(segs))
+    confidence = _confidence(best, 1.0, config)
+    return _to_result(best.v, confidence, best.count, len(segs), best.support, source=best.source, orient=u0)
 
 
 def vertical_evidence(erp: np.ndarray | Tensor, *, config: VPConfig | None = None) -> Segments:

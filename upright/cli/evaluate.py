@@ -11,7 +11,6 @@ from upright.cli.train import instantiate_dict, numeric_metrics, prepare_run_dir
 from upright.lit import plain
 
 log = logging.getLogger(__name__)
-METHODS = ("network", "vp", "hybrid")
 
 
 def load_system(ckpt_path: str | Path, map_location: str = "cpu"):
@@ -25,30 +24,37 @@ def load_system(ckpt_path: str | Path, map_location: str = "cpu"):
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
-    """Evaluate ``cfg.method`` on ``cfg.data``'s test split (with ``cfg.corruption``); writes metrics.json."""
+    """Evaluate on ``cfg.data``'s test split (with ``cfg.corruption``); writes metrics.json.
+
+    Without ``cfg.method`` the checkpoint's own system is tested (angle and image metrics); with a method
+    (``method=network|vp|hybrid``) that method is scored by :class:`upright.methods.system.MethodSystem`.
+    """
     import lightning as L
     from hydra.utils import instantiate
 
-    if cfg.method not in METHODS:
-        raise ValueError(f"method={cfg.method!r}: choose one of {METHODS}")
-    if cfg.method != "vp" and cfg.get("ckpt_path") is None:
-        raise ValueError(f"method={cfg.method} needs ckpt_path=PATH (a checkpoint written by train.py)")
+    method_cfg = cfg.get("method")
+    if method_cfg is None and cfg.get("ckpt_path") is None:
+        raise ValueError("eval.py needs ckpt_path=PATH (a checkpoint written by train.py) or method=network|vp|hybrid")
     L.seed_everything(cfg.seed, workers=True)
     output_dir = prepare_run_dir(cfg)
-    network = load_system(cfg.ckpt_path) if cfg.method != "vp" else None
-    if cfg.method == "network":
-        expected = network.hparams.network.get("img_height")
+    if method_cfg is None:
+        model = load_system(cfg.ckpt_path)
+        expected = model.hparams.network.get("img_height")
         if expected is not None and cfg.data.height != expected:
             raise ValueError(
                 f"data.height={cfg.data.height} but {cfg.ckpt_path} was trained at img_height={expected}: "
-                f"set data.height={expected}"
+                f"set data.height={expected} (or score it with method=network, which resizes)"
             )
-    if cfg.method == "network":
-        model = network
     else:
-        from upright.classical.system import LineMethodSystem
+        from upright.methods import build_method
+        from upright.methods.system import MethodSystem
 
-        model = LineMethodSystem(cfg.method, prior=network, **plain(cfg.get("classical") or {}))
+        checkpoint = cfg.get("ckpt_path")
+        if checkpoint is not None and not Path(checkpoint).expanduser().is_file():
+            raise FileNotFoundError(f"ckpt_path={checkpoint}: no such checkpoint file")
+        config = plain(method_cfg)
+        is_training_free = config.get("_target_") == "upright.methods.LineMethod"
+        model = MethodSystem(build_method(config, checkpoint=None if is_training_free else checkpoint))
     data = instantiate(cfg.data, manifest_dir=str(output_dir), train=None, val=None)
     loggers = instantiate_dict(cfg.get("logger"))
     trainer = instantiate(cfg.trainer, logger=loggers or False, callbacks=[])

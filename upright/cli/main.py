@@ -16,6 +16,7 @@ BENCHMARKS = {
     "model": "upright.benchmarks.model",
     "classical": "upright.benchmarks.classical",
     "runtime": "upright.benchmarks.runtime",
+    "real": "upright.benchmarks.real",
 }
 # Sub-commands other than ``benchmark``: name → module with ``add_arguments(parser)`` and ``run(args)``.
 COMMANDS = {

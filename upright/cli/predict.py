@@ -1,13 +1,20 @@
-"""``upright predict INPUT... --out DIR``: correct tilted panoramas with a checkpoint or the training-free method.
+"""``upright predict INPUT... --out DIR``: correct tilted panoramas.
 
-    upright predict tilted/ shots/*.jpg --out upright_out --ckpt outputs/.../checkpoints/last.ckpt
-    upright predict pano.png --out out --method vp               # training-free, no checkpoint
-    upright predict pano.png --out out --ckpt last.ckpt --method hybrid --mode angle
+    upright predict tilted/ shots/*.jpg --out upright_out        # default: hybrid, shipped real-photo model
+    upright predict pano.png --out out --method network          # the shipped network alone
+    upright predict pano.png --out out --method vp               # training-free lines only (may decline)
+    upright predict pano.png --out out --ckpt last.ckpt          # your own checkpoint (as the hybrid's prior)
+
+The default method is ``hybrid``: the shipped network (rotation-ensembled over 8 exact copies and refined once)
+gives a prior and its calibrated expected error, and the global line evidence of the full-resolution image
+settles it; ``--ensemble 1 --refine-steps 0`` turn the two inference switches off.
 
 INPUTs are files, folders (searched recursively) and glob patterns (quoted, ``**`` allowed). For every input
 ``<stem>_upright.<ext>`` is written under DIR (files found in a folder keep their sub-folder), and one JSON
 line per input to ``DIR/predictions.jsonl``: ``{"file", "pitch", "roll", "rotation" (3×3), "up", "seconds"}`` or
-``{"file", "error"}``.
+``{"file", "error"}``; ``confidence`` is the calibrated probability that the answer is within 5° (see
+README, "On real photographs"), ``source`` the evidence behind it (``network``, ``manhattan``, ``horizon``,
+``prior``), ``sigma_deg`` its expected error.
 
 - ``--mode angle`` (default): the network sees the image resized (area interpolation) to its input size; the
   ORIGINAL image is corrected by angle compensation at its full resolution. ``--mode lut``: the network's
@@ -37,6 +44,7 @@ import cv2
 import numpy as np
 
 from upright.data.io import IMAGE_SUFFIXES, PanoramaError, check_panorama_shape, read_rgb
+from upright.methods.base import DECLINED
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 # OpenCV writes these only as float images; the 8-bit upright result goes to PNG instead.
@@ -49,14 +57,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``upright predict``'s options to ``parser``."""
     parser.add_argument("inputs", nargs="+", metavar="INPUT", help="image files, folders (recursive) or globs")
     parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created)")
-    parser.add_argument("--ckpt", type=Path, default=None, metavar="PATH", help="checkpoint written by train.py")
+    parser.add_argument(
+        "--ckpt", type=Path, default=None, metavar="PATH", help="a train.py checkpoint (default: the shipped weights)"
+    )
     parser.add_argument(
         "--method",
         choices=("network", "vp", "hybrid"),
-        default=None,
-        help="network (default with --ckpt), vp (training-free lines, default without --ckpt) or hybrid "
-        "(network prior refined by the lines near it; needs --ckpt)",
+        default="hybrid",
+        help="hybrid (default: the network settled by the global line evidence), network (alone) or vp "
+        "(training-free lines; declines weak evidence)",
     )
+    parser.add_argument("--ensemble", type=int, default=None, help="rotation-ensemble copies (default 8; 1 = off)")
+    parser.add_argument("--refine-steps", type=int, default=None, help="iterative refinement steps (default 1)")
     parser.add_argument(
         "--mode",
         choices=("angle", "lut"),
@@ -66,7 +78,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--device", default="auto", help="auto (cuda if available), cpu, cuda, cuda:1, ...")
     parser.add_argument("--batch-size", type=int, default=4, help="images per network forward (default 4)")
-    parser.add_argument("--window-deg", type=float, default=10.0, help="hybrid search radius, degrees")
+    parser.add_argument(
+        "--max-radius-deg", type=float, default=None, help="hybrid: largest acceptance radius around the prior"
+    )
     parser.add_argument("--no-images", action="store_true", help="only write predictions.jsonl")
     parser.add_argument("--quiet", action="store_true", help="no progress bar or summary (errors still on stderr)")
 
@@ -189,11 +203,12 @@ def _error(message: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Predict every input; write images and predictions.jsonl; return the exit code (0: all succeeded)."""
-    from upright.api import Corrector, DeclinedError
+    from upright.api import Corrector
 
-    method = args.method or ("network" if args.ckpt is not None else "vp")
-    if method != "vp" and args.ckpt is None:
-        _error(f"--method {method} needs --ckpt PATH (a checkpoint written by train.py)")
+    method = args.method
+    network_options = {"checkpoint": args.ckpt, "ensemble": args.ensemble, "refine_steps": args.refine_steps}
+    if method == "vp" and any(v is not None for v in network_options.values()):
+        _error("--method vp is training-free: --ckpt, --ensemble and --refine-steps do not apply")
         return EXIT_USAGE
     if args.batch_size < 1:
         _error(f"--batch-size must be at least 1, got {args.batch_size}")
@@ -201,12 +216,10 @@ def run(args: argparse.Namespace) -> int:
     out: Path = args.out.expanduser()
     try:
         files, records = collect_inputs(args.inputs, out)
-        if method == "vp":
-            corrector = Corrector.vp(device=args.device, mode=args.mode)
-        else:
-            corrector = Corrector.from_checkpoint(
-                args.ckpt, device=args.device, method=method, mode=args.mode, window_deg=args.window_deg
-            )
+        options = {k: v for k, v in network_options.items() if v is not None}
+        if args.max_radius_deg is not None:
+            options["max_radius_deg"] = args.max_radius_deg
+        corrector = Corrector(method=method, mode=args.mode, device=args.device, **options)
     except (ValueError, FileNotFoundError) as error:
         _error(str(error))
         return EXIT_USAGE
@@ -223,7 +236,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             for start in range(0, len(files), args.batch_size):
                 chunk = files[start : start + args.batch_size]
-                for record in _predict_chunk(corrector, chunk, out, taken, inputs, not args.no_images, DeclinedError):
+                for record in _predict_chunk(corrector, chunk, out, taken, inputs, not args.no_images):
                     jsonl.write(json.dumps(record, ensure_ascii=False) + "\n")
                     jsonl.flush()
                     if "error" in record:
@@ -249,7 +262,6 @@ def _predict_chunk(
     taken: set[Path],
     inputs: set[Path],
     write: bool,
-    declined: type[Exception],
 ) -> list[dict[str, Any]]:
     """Records of one batch: read each file (errors per file), one network forward, correct and write each."""
     records: list[dict[str, Any] | None] = [None] * len(chunk)
@@ -270,22 +282,21 @@ def _predict_chunk(
         seconds.append(time.perf_counter() - t0)
     if images:
         t0 = time.perf_counter()
-        errors: list[Exception | None] = []
         try:
-            estimates = corrector.estimate(images, errors=errors)
+            estimates = corrector.estimate(images)
         except (RuntimeError, ValueError) as error:  # e.g. out of memory for this batch: report, go on
             for k in where:
                 records[k] = {"file": str(chunk[k][0]), "error": f"{chunk[k][0]}: {type(error).__name__}: {error}"}
             return [r for r in records if r is not None]
         shared = (time.perf_counter() - t0) / len(images)
-        for image, k, read_s, estimate, error in zip(images, where, seconds, estimates, errors, strict=True):
+        for image, k, read_s, estimate in zip(images, where, seconds, estimates, strict=True):
             file, base = chunk[k]
-            if error is not None:
-                records[k] = {"file": str(file), "error": f"{file}: {error}"}
+            if not estimate.answered:
+                records[k] = {"file": str(file), "error": f"{file}: {DECLINED}"}
                 continue
             t1 = time.perf_counter()
             try:
-                prediction = corrector.finish(image, *estimate, return_image=write)
+                prediction = corrector.finish(image, estimate, return_image=write)
                 record = prediction.to_json()
                 if write:
                     target = output_path(out, file, base, taken, inputs)

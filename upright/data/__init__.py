@@ -1,4 +1,4 @@
-"""Datasets of upright panoramas, tilt sampling and the on-device batch transform (DESIGN.md §2)."""
+"""Datasets of upright panoramas, tilt sampling and the on-device batch transform (docs/conventions.md §2)."""
 
 from upright.data.datasets import (
     FolderPanoramas,

@@ -1,4 +1,4 @@
-"""The authors' released data conventions, converted to ours (DESIGN.md §1, official_code_facts.md §1).
+"""The authors' released data conventions, converted to ours (docs/conventions.md §1, official_code_facts.md §1).
 
 Their sphere grid puts longitude 0 at the LEFT edge and samples 1-based pixel positions with π = 3.1416:
 θ_i = i·π/H (colatitude, i = 1..H), φ_j = j·2π/W (j = 1..W), s = (sin θ cos φ, sin θ sin φ, cos θ).

@@ -1,4 +1,4 @@
-"""The on-device batch transform: upright batches → network inputs and targets (DESIGN.md §2).
+"""The on-device batch transform: upright batches → network inputs and targets (docs/conventions.md §2).
 
 One batched grid per output (tilt, cubemap, LUT), all through :mod:`upright.geometry`.
 """

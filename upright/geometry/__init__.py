@@ -1,4 +1,4 @@
-"""Panorama geometry: the conventions of DESIGN.md §1 as pure, batched torch functions.
+"""Panorama geometry: the conventions of docs/conventions.md §1 as pure, batched torch functions.
 
 Every other module (data, models, losses, metrics, classical) uses these; nothing re-derives the maths.
 

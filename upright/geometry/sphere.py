@@ -1,4 +1,4 @@
-"""ERP directions, tilting, LUTs and direction sampling (DESIGN.md §1)."""
+"""ERP directions, tilting, LUTs and direction sampling (docs/conventions.md §1)."""
 
 from __future__ import annotations
 
@@ -118,7 +118,9 @@ def _wrap_columns(erp: Tensor, reuse_buffer: bool = False) -> Tensor:
     # Without autograd, reuse one buffer per shape: a fresh multi-MB CPU buffer costs more in page faults
     # than the copy itself. grid_sample returns a new tensor, so the buffer is free again right after.
     buffers: dict[tuple, Tensor] = _PAD_BUFFERS.__dict__.setdefault("by_shape", {})
-    key = (*erp.shape, erp.dtype)
+    # An inference tensor (made under torch.inference_mode, e.g. Lightning's test loop) cannot be written
+    # outside it: one buffer per mode.
+    key = (*erp.shape, erp.dtype, erp.device, torch.is_inference_mode_enabled())
     buffer = buffers.get(key)
     if buffer is None:
         if len(buffers) >= 8:
@@ -128,6 +130,14 @@ def _wrap_columns(erp: Tensor, reuse_buffer: bool = False) -> Tensor:
     buffer[..., :1].copy_(erp[..., -1:])
     buffer[..., -1:].copy_(erp[..., :1])
     return buffer
+
+
+def release_pad_buffers(shape: tuple[int, ...] | None = None) -> None:
+    """Drop this thread's cached column-padded buffers (of one input ``shape``, or all): a large image's
+    buffer is worth freeing once it has been corrected."""
+    buffers: dict[tuple, Tensor] = _PAD_BUFFERS.__dict__.get("by_shape", {})
+    for key in [k for k in buffers if shape is None or tuple(k[: len(shape)]) == tuple(shape)]:
+        del buffers[key]
 
 
 def _sample(erp: Tensor, dirs: Tensor, out_shape: tuple[int, int]) -> Tensor:

@@ -1,4 +1,4 @@
-"""Metrics of `upright` (DESIGN.md §6): functional implementations and thin torchmetrics classes.
+"""Metrics of `upright` (docs/conventions.md §6): functional implementations and thin torchmetrics classes.
 
 * :mod:`upright.metrics.functional` — angle errors, accuracies, summaries, range/bin masks, NRMSE, NMAE,
   PSNR, SSIM (pure torch).

@@ -1,4 +1,4 @@
-"""``AngleMetrics``: the DESIGN.md §6 angle key set of one split, accumulated over batches."""
+"""``AngleMetrics``: the docs/conventions.md §6 angle key set of one split, accumulated over batches."""
 
 from __future__ import annotations
 
@@ -145,7 +145,8 @@ class AngleMetrics(Metric):
 
     def per_sample(self) -> dict[str, Tensor]:
         """Per-sample tensors for plots and files: ``pred``, ``target`` (N×2) and errors ``angle``, ``up`` (N)."""
-        if not self.pred:
+        # After a DDP sync the list states are concatenated tensors: test emptiness for both forms.
+        if len(self.pred) == 0 if isinstance(self.pred, list) else self.pred.numel() == 0:
             empty = torch.zeros(0, 2, dtype=torch.float64, device=self.device)
             return {"pred": empty, "target": empty, "angle": empty[:, 0], "up": empty[:, 0]}
         pred, target = dim_zero_cat(self.pred), dim_zero_cat(self.target)

@@ -2,7 +2,7 @@
 
 Pure torch, no state. The torchmetrics classes in :mod:`upright.metrics` are thin wrappers over these.
 
-Conventions (DESIGN.md §1, §6): angles in **degrees**, ``pred``/``gt`` are ``B×2`` = [pitch, roll];
+Conventions (docs/conventions.md §1, §6): angles in **degrees**, ``pred``/``gt`` are ``B×2`` = [pitch, roll];
 images are float RGB in [0, 1], ``B×C×H×W``.
 
 Angle errors

@@ -1,6 +1,6 @@
 """The dual-projection fusion network (Shan et al.), written by hand: ConvNeXt + ViT + fusion + decoder.
 
-Entry point: :func:`build_network` (DESIGN.md §4). See :mod:`upright.models.network` for the variants.
+Entry point: :func:`build_network` (the public interface). See :mod:`upright.models.network` for the variants.
 """
 
 from upright.models.complexity import count_macs, count_params_thop_style

@@ -2,7 +2,7 @@
 
 One builder per ablation group (``table6``, ``table7``, ``alignment``, ``ranges``, ``robustness``), each returning
 the paper's table(s) in the paper's row order, plus, for every group, the geodesic up-vector error and the ±60°
-subset beside the full-range figure (DESIGN.md §6). Unknown groups get a generic table of headline metrics.
+subset beside the full-range figure (docs/conventions.md §6). Unknown groups get a generic table of headline metrics.
 Rendering: :func:`to_markdown` and :func:`write_csv`.
 """
 
@@ -148,7 +148,7 @@ def _family(prefix: str, label: str) -> list[Column]:
     ]
 
 
-#: Beside the paper's figure (DESIGN.md §6): full range and ±60 subset, combined and geodesic error.
+#: Beside the paper's figure (docs/conventions.md §6): full range and ±60 subset, combined and geodesic error.
 COMPANION_COLUMNS = [
     *_family("angle", "all"),
     *_family("up", "up"),
@@ -408,7 +408,7 @@ BUILDERS: dict[str, Callable[[Sequence[Job], dict[str, list[str]]], list[Table]]
 
 
 def companion(tables: Sequence[Table], group: str) -> Table:
-    """Geodesic up error and the ±60° subset beside the full-range figure, one row per job (DESIGN.md §6)."""
+    """Geodesic up error and the ±60° subset beside the full-range figure, one row per job (docs/conventions.md §6)."""
     seen: set[int] = set()
     rows: list[Row] = []
     for table in tables:

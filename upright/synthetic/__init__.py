@@ -1,7 +1,7 @@
 """Procedural UPRIGHT equirectangular panoramas: the embedded default dataset (nothing is downloaded).
 
 ``render(index, seed=..., height=...)`` ray-casts a random scene, fully determined by (seed, index), into an
-H×2H uint8 RGB ERP image in the pixel convention of DESIGN.md §1 (directions from
+H×2H uint8 RGB ERP image in the pixel convention of docs/conventions.md §1 (directions from
 ``upright.geometry.erp_directions``; z up, so the horizon of an outdoor scene is the row band at latitude 0).
 The camera is upright; tilting is done downstream.
 

@@ -34,7 +34,7 @@ class Grid:
 
 @functools.lru_cache(maxsize=8)
 def direction_grid(height: int) -> Grid:
-    """The pixel directions of section 1 of DESIGN.md, from `upright.geometry` (cached per height)."""
+    """The pixel directions of section 1 of docs/conventions.md, from `upright.geometry` (cached per height)."""
     import torch
 
     from upright.geometry import erp_directions

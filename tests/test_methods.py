@@ -1,0 +1,211 @@
+"""upright.methods: the network method's rotation ensembling and refinement, the hybrid, calibration."""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import pytest
+import torch
+from torch import nn
+
+from upright.classical import VPConfig, estimate_up, refine_with_prior
+from upright.geometry import erp_directions, tilt, up_vector, up_vector_to_angles
+from upright.methods import Calibration, HybridMethod, LineMethod, NetworkMethod, build_method, method_config
+from upright.methods.calibration import fit_curve, isotonic
+from upright.methods.network import _apply_copy, copy_rotations, robust_mean
+from upright.synthetic import render
+
+
+def _angle(u: np.ndarray, v: np.ndarray) -> float:
+    return math.degrees(math.acos(float(np.clip(u @ v / np.linalg.norm(u) / np.linalg.norm(v), -1.0, 1.0))))
+
+
+def _offset(up: np.ndarray, degrees: float, seed: int) -> np.ndarray:
+    """``up`` rotated by ``degrees`` towards a random perpendicular direction."""
+    a = np.random.default_rng(seed).normal(size=3)
+    a -= (a @ up) * up
+    a /= np.linalg.norm(a)
+    t = math.radians(degrees)
+    return math.cos(t) * up + math.sin(t) * a
+
+
+def _zenith_dot(height: int = 64) -> torch.Tensor:
+    """1×3×H×2H upright image: a bright Gaussian spot at the zenith, dark elsewhere."""
+    d = erp_directions(height, 2 * height, dtype=torch.float64)
+    spot = torch.exp(-(1.0 - d[..., 2]) / 0.01)  # ~8° wide
+    return spot.float().expand(1, 3, height, 2 * height).contiguous()
+
+
+class SpotNet(nn.Module):
+    """Reads the tilt off a zenith spot: the brightness-weighted mean direction is R·ẑ (sub-pixel exact)."""
+
+    def __init__(self, img_height: int = 64) -> None:
+        super().__init__()
+        self.img_height = img_height
+        self.calls = 0
+
+    def forward(self, erp: torch.Tensor, cube: torch.Tensor) -> dict[str, torch.Tensor]:
+        self.calls += 1
+        h, w = erp.shape[-2:]
+        d = erp_directions(h, w, dtype=torch.float64)
+        weight = erp[:, 0].double() ** 4 * torch.cos(torch.asin(d[..., 2]))  # B×H×W, solid-angle weighted
+        up = torch.einsum("bhw,hwc->bc", weight, d)
+        return {"angles": up_vector_to_angles(up / up.norm(dim=-1, keepdim=True)).float()}
+
+
+@pytest.mark.parametrize("count", [2, 4, 8])
+def test_copies_show_the_up_vector_at_q_times_u(count: int) -> None:
+    upright = _zenith_dot()
+    pitch, roll = 25.0, -40.0
+    tilted = tilt(upright, pitch, roll)
+    u = up_vector(pitch, roll).double().numpy()
+    net = SpotNet()
+    for shift, mirrored, q in copy_rotations(count, tilted.shape[-1]):
+        seen = up_vector(*net(_apply_copy(tilted, shift, mirrored), None)["angles"][0].double()).numpy()
+        assert _angle(seen, q @ u) < 0.5, (shift, mirrored)
+        assert np.allclose(q.T @ q, np.eye(3))
+
+
+def test_copies_are_distinct_column_permutations() -> None:
+    copies = copy_rotations(8, 128)
+    assert len({(s, m) for s, m, _ in copies}) == 8
+    assert [s for s, _, _ in copies] == [0, 0, 32, 32, 64, 64, 96, 96]
+    with pytest.raises(ValueError, match="at least 1"):
+        copy_rotations(0, 128)
+
+
+@pytest.mark.parametrize("ensemble,refine", [(1, 0), (8, 0), (4, 2)])
+def test_network_method_recovers_the_tilt_with_every_switch(ensemble: int, refine: int) -> None:
+    upright = _zenith_dot(64)
+    gts = [(10.0, 5.0), (-35.0, 50.0), (70.0, -20.0)]
+    images = [(tilt(upright, p, r)[0].permute(1, 2, 0).numpy() * 255).round().astype(np.uint8) for p, r in gts]
+    method = NetworkMethod(network=SpotNet(64), ensemble=ensemble, refine_steps=refine)
+    method.network.calls = 0  # (the constructor probed its outputs once)
+    estimates = method.estimate(images)
+    for (p, r), estimate in zip(gts, estimates, strict=True):
+        assert estimate.answered and estimate.source == "network"
+        assert _angle(estimate.up, up_vector(p, r).double().numpy()) < 1.0
+        assert 0.0 <= estimate.confidence <= 1.0 and estimate.sigma_deg > 0
+    assert method.network.calls == (1 + refine)  # one forward per step: every copy in one batch
+    if ensemble > 1:
+        assert all(e.extra["spread_deg"] < 1.0 for e in estimates)
+
+
+def test_robust_mean_ignores_an_outlier() -> None:
+    u = np.array([0.0, 0.0, 1.0])
+    vectors = np.stack([_offset(u, 1.0, k) for k in range(7)] + [_offset(u, 60.0, 99)])
+    mean, spread = robust_mean(vectors)
+    assert _angle(mean, u) < 0.5
+    assert 0.5 < spread < 2.0
+    plain = vectors.sum(0)
+    assert _angle(plain, u) > 3 * _angle(mean, u)  # the plain mean is pulled away
+
+
+# -- hybrid: the global line evidence picked and oriented by the prior ----------------------------------------------
+@functools.lru_cache(maxsize=8)
+def _scene(index: int, kind: str) -> torch.Tensor:
+    return torch.from_numpy(render(index, height=256, kind=kind)).permute(2, 0, 1)[None].float() / 255.0
+
+
+def _tilted(index: int, kind: str, pitch: float, roll: float) -> torch.Tensor:
+    return tilt(_scene(index, kind), pitch, roll)[0]
+
+
+def _prior(gt: tuple[float, float], degrees: float, seed: int) -> tuple[float, float]:
+    u = _offset(up_vector(*gt).double().numpy(), degrees, seed)
+    return tuple(up_vector_to_angles(torch.as_tensor(u)).tolist())
+
+
+@pytest.mark.parametrize("offset", [10.0, 20.0, 30.0])
+def test_hybrid_uses_clear_lines_with_a_prior_far_off(offset: float) -> None:
+    # Indoor rooms with clear verticals: the answer must come from the lines, not the prior, and be exact.
+    for k, (index, gt) in enumerate([(0, (12.0, -8.0)), (1, (-20.0, 15.0)), (5, (5.0, 25.0))]):
+        prior = _prior(gt, offset, seed=k)
+        hybrid = refine_with_prior(_tilted(index, "indoor", *gt), *prior, prior_sigma_deg=offset)
+        assert not hybrid.fallback and hybrid.source != "prior", (index, offset)
+        assert _angle(hybrid.up, up_vector(*gt).double().numpy()) < 1.0, (index, offset)
+
+
+def test_hybrid_settles_the_axis_confusion_beyond_45_degrees() -> None:
+    gt = (0.0, -60.0)
+    image = _tilted(2, "indoor", *gt)
+    alone = estimate_up(image)
+    assert alone is None or _angle(alone.up, up_vector(*gt).double().numpy()) > 45.0, "not a hard case any more"
+    hybrid = refine_with_prior(image, *_prior(gt, 20.0, seed=3), prior_sigma_deg=20.0)
+    assert not hybrid.fallback
+    assert _angle(hybrid.up, up_vector(*gt).double().numpy()) < 1.0
+
+
+@pytest.mark.parametrize("gt", [(88.0, 10.0), (-10.0, 89.0), (89.5, -89.5)])
+def test_hybrid_orients_by_the_prior_near_90_degrees(gt: tuple[float, float]) -> None:
+    # Near ±90° the up vector's z component is ~0: a sign chosen by z flips the answer by ~180°.
+    prior = _prior(gt, 5.0, seed=1)
+    hybrid = refine_with_prior(_tilted(0, "indoor", *gt), *prior, prior_sigma_deg=5.0)
+    truth = up_vector(*gt).double().numpy()
+    assert _angle(hybrid.up, truth) < 2.0
+    np.testing.assert_allclose(hybrid.up, up_vector(hybrid.pitch, hybrid.roll).double().numpy(), atol=1e-6)
+
+
+def test_a_sure_prior_narrows_the_radius() -> None:
+    # A prior 30° off with σ = 1° (radius 10°): the true vertical lies outside and must not be taken.
+    gt = (10.0, -5.0)
+    prior = _prior(gt, 30.0, seed=2)
+    hybrid = refine_with_prior(_tilted(4, "indoor", *gt), *prior, prior_sigma_deg=1.0)
+    assert _angle(hybrid.up, up_vector(*prior).double().numpy()) <= 10.0 + 1e-6
+
+
+def test_hybrid_falls_back_to_the_prior_without_evidence() -> None:
+    hybrid = refine_with_prior(np.full((256, 512, 3), 128, np.uint8), 12.0, -7.0)
+    assert hybrid.fallback and hybrid.source == "prior" and hybrid.confidence == 0.0
+    assert (hybrid.pitch, hybrid.roll) == (12.0, -7.0)
+
+
+def test_hybrid_method_never_declines_and_keeps_the_prior_without_lines() -> None:
+    upright = _zenith_dot(64)
+    image = (tilt(upright, 20.0, 10.0)[0].permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    hybrid = HybridMethod(NetworkMethod(network=SpotNet(64), ensemble=2))
+    (estimate,) = hybrid.estimate([image])
+    assert estimate.answered and estimate.source == "prior"
+    assert _angle(estimate.up, up_vector(20.0, 10.0).double().numpy()) < 1.0
+    (declined,) = LineMethod().estimate([image])
+    assert not declined.answered and declined.source == "declined"
+
+
+# -- building and calibration ---------------------------------------------------------------------------------------
+def test_methods_build_from_their_config_files() -> None:
+    assert isinstance(build_method("vp"), LineMethod)
+    assert method_config("hybrid")["prior"]["_target_"] == "upright.methods.NetworkMethod"
+    with pytest.raises(ValueError, match="training-free"):
+        build_method("vp", ensemble=4)
+    with pytest.raises(ValueError, match="choose one of"):
+        build_method("nope")
+
+
+def test_isotonic_is_the_least_squares_monotone_fit() -> None:
+    values = np.array([0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0])
+    fit = isotonic(values)
+    assert np.all(np.diff(fit) >= 0)
+    # brute force: pool-adjacent-violators reaches the least squares among monotone step fits tried
+    np.testing.assert_allclose(fit, [0.0, 0.5, 0.5, 2 / 3, 2 / 3, 2 / 3, 1.0])
+
+
+def test_calibration_curve_is_monotone_and_round_trips(tmp_path) -> None:
+    rng = np.random.default_rng(0)
+    scores = rng.uniform(0, 1, 400)
+    errors = rng.exponential(1.0, 400) * (12.0 * (1.0 - scores) + 0.5)  # surer → smaller errors
+    curve = fit_curve(scores, errors)
+    assert np.all(np.diff(curve.probability) >= 0) and np.all(np.diff(curve.median_error) <= 0)
+    assert curve(0.95)[0] > curve(0.05)[0]
+    calibration = Calibration({"manhattan": curve}, "test")
+    loaded = Calibration.load(calibration.save(tmp_path / "c.json"))
+    assert loaded("manhattan", 0.3) == pytest.approx(calibration("manhattan", 0.3))
+    assert Calibration()("network", -2.0)[1] == pytest.approx(5.0)  # uncalibrated default σ = 2 + 1.5·spread
+    with pytest.raises(ValueError, match="not a calibration file"):
+        Calibration.load(tmp_path / "missing.json")
+
+
+def test_vp_config_overrides_reach_the_hybrid() -> None:
+    method = HybridMethod(NetworkMethod(network=SpotNet(64)), vp={"inlier_deg": 2.0})
+    assert method.config == VPConfig(inlier_deg=2.0)

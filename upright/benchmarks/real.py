@@ -1,0 +1,189 @@
+"""`upright benchmark real`: every method and inference switch on real photos, over ALL samples.
+
+The ``--split`` (default ``dev``) of ``--root`` (its ``SPLITS.md``; indoor/outdoor from the ``in/out`` column of
+``SOURCES.md``) is tilted ``--seeds`` times per range ±K (K in ``--ranges``; tilt of image i, seed s:
+``TiltSampler(K, K, seed=s)(i)``, uniform per angle), at ``--height``×2·``--height``, and each row of
+``--rows`` estimates the up vector of every tilted panorama exactly as ``upright predict`` would (the same
+:mod:`upright.methods`). Reported per row, range and group (all / indoor / outdoor): coverage, acc@2 and
+acc@5 of the geodesic up-vector error over ALL samples (a declined sample is a miss), the median error, and
+seconds per panorama. Rows (``name:options``): ``network`` (``e`` ensemble copies, ``r`` refinement steps,
+e.g. ``network:e8r1``), ``vp``, ``hybrid:e8r1``; ``default`` is the shipped default (``hybrid`` of
+``upright/conf/method/hybrid.yaml``).
+
+``--fit-calibration PATH`` fits the confidence curves (:mod:`upright.methods.calibration`) on the samples of the
+``network`` row with the default switches and of the default row, and writes them to PATH; the table of the
+curves is printed. Only the split named is loaded: use ``dev`` (never tune on a holdout split).
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import time
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from upright.benchmarks.classical import indoor_outdoor
+from upright.benchmarks.common import print_table, save_json
+from upright.data import TiltSampler, load_panorama
+from upright.data.datasets import read_split
+from upright.geometry import tilt, up_vector
+from upright.methods import Calibration, build_method, method_config
+from upright.methods.calibration import fit_curve
+
+DEFAULT_ROWS = "network:e1r0,network:e8r0,network:e1r1,network:e8r1,vp,hybrid:e1r0,default"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--root", default="../shared/data/real_panoramas", help="folder of real upright panoramas")
+    parser.add_argument("--split", default="dev", help="section of <root>/SPLITS.md to evaluate")
+    parser.add_argument("--ranges", default="30,60", help="comma-separated tilt half-ranges, degrees")
+    parser.add_argument("--seeds", type=int, default=3, help="tilts per panorama and range (seeds 0..N-1)")
+    parser.add_argument("--height", type=int, default=512, help="ERP height the panoramas are loaded at")
+    parser.add_argument("--ckpt", default=None, help="network checkpoint (default: the shipped weights)")
+    parser.add_argument("--rows", default=DEFAULT_ROWS, help=f"methods to score (default {DEFAULT_ROWS})")
+    parser.add_argument("--fit-calibration", default=None, metavar="PATH", help="fit confidence curves, save here")
+    parser.add_argument("--json", default=None, help="also save the numbers here")
+
+
+def _defaults() -> argparse.Namespace:
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    return parser.parse_args([])
+
+
+def build_row(spec: str, ckpt: str | None) -> Any:
+    """The method of a row spec (``network:e8r1``, ``vp``, ``hybrid:e1r0``, ``default``)."""
+    name, _, options = spec.partition(":")
+    if name == "default":
+        name, options = "hybrid", ""
+    config = method_config(name)
+    if name == "vp":
+        return build_method(config)
+    switches: dict[str, Any] = {}
+    match = re.fullmatch(r"(?:e(\d+))?(?:r(\d+))?", options)
+    if match is None:
+        raise ValueError(f"row {spec!r}: options are e<copies>r<steps>, e.g. network:e8r1")
+    if match.group(1):
+        switches["ensemble"] = int(match.group(1))
+    if match.group(2):
+        switches["refine_steps"] = int(match.group(2))
+    return build_method(config, checkpoint=ckpt, **switches)
+
+
+def _tilted_sets(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str]]:
+    root = Path(args.root).expanduser()
+    names = read_split(root / "SPLITS.md", args.split)
+    kinds = indoor_outdoor(root / "SOURCES.md") if (root / "SOURCES.md").is_file() else {}
+    images = []
+    for name in names:
+        files = sorted(root.glob(f"{name}.*"))
+        if not files:
+            raise FileNotFoundError(f"{root}: split '{args.split}' names {name}, no such file")
+        images.append(torch.from_numpy(load_panorama(files[0], args.height)).permute(2, 0, 1)[None].float() / 255.0)
+    samples = []
+    for k in [int(float(v)) for v in str(args.ranges).split(",") if v.strip()]:
+        for seed in range(args.seeds):
+            sampler = TiltSampler(float(k), float(k), seed=seed)
+            for index, (name, upright) in enumerate(zip(names, images, strict=True)):
+                pitch, roll = sampler(index)
+                tilted = tilt(upright, pitch, roll)[0].clamp(0, 1).mul(255).round().to(torch.uint8)
+                samples.append(
+                    {
+                        "name": name,
+                        "kind": kinds.get(name, "unknown"),
+                        "range": k,
+                        "gt": (pitch, roll),
+                        "image": tilted.permute(1, 2, 0).numpy().copy(),
+                    }
+                )
+    return samples, names
+
+
+def _errors(estimates: list[Any], samples: list[dict[str, Any]]) -> np.ndarray:
+    out = []
+    for estimate, sample in zip(estimates, samples, strict=True):
+        if not estimate.answered:
+            out.append(180.0)
+            continue
+        truth = up_vector(*sample["gt"]).double().numpy()
+        out.append(float(np.degrees(np.arccos(np.clip(np.asarray(estimate.up) @ truth, -1.0, 1.0)))))
+    return np.asarray(out)
+
+
+def run(args: argparse.Namespace | None = None) -> dict:
+    """Score every row; print the tables; return ``{row: {"<group>@±K": metrics}}`` (and the calibration)."""
+    args = args or _defaults()
+    torch.set_num_threads(max(1, torch.get_num_threads()))
+    samples, names = _tilted_sets(args)
+    print(f"{len(names)} panoramas of {args.root} split {args.split}, {len(samples)} tilted samples", flush=True)
+    result: dict[str, Any] = {"rows": {}, "samples": len(samples)}
+    table, per_sample = [], {}
+    for spec in [r.strip() for r in args.rows.split(",") if r.strip()]:
+        method = build_row(spec, args.ckpt)
+        start = time.perf_counter()
+        estimates = []
+        for k in range(0, len(samples), 8):
+            estimates += method.estimate([s["image"] for s in samples[k : k + 8]])
+        seconds = (time.perf_counter() - start) / len(samples)
+        errors = _errors(estimates, samples)
+        per_sample[spec] = (estimates, errors)
+        groups: dict[str, list[int]] = defaultdict(list)
+        for i, s in enumerate(samples):
+            for group in ("all", s["kind"]):
+                groups[f"{group}@±{s['range']}"].append(i)
+        metrics = {}
+        for key, idx in sorted(groups.items(), key=lambda kv: (int(kv[0].split("±")[1]), kv[0])):
+            e = errors[idx]
+            answered = np.asarray([estimates[i].answered for i in idx])
+            metrics[key] = {
+                "n": len(idx),
+                "coverage": float(answered.mean()),
+                "acc@2": float((e <= 2).mean()),
+                "acc@5": float((e <= 5).mean()),
+                "median": float(np.median(e)),
+                "confidence": float(np.mean([estimates[i].confidence for i in idx])),
+            }
+            group, rng = key.split("@")
+            table.append([spec, rng, group, len(idx), *(metrics[key][m] for m in ("coverage", "acc@2", "acc@5"))])
+            table[-1] += [metrics[key]["median"], seconds]
+        result["rows"][spec] = {"seconds": seconds, **metrics}
+    print_table(
+        ["row", "tilts", "group", "n", "answered", "up acc@2", "up acc@5", "up median (°)", "s / panorama"],
+        table,
+        title=f"Real photos ({args.split}), geodesic up error over all samples",
+    )
+    if args.fit_calibration:
+        result["calibration"] = fit_and_save(per_sample, args.fit_calibration)
+    save_json(args.json, result)
+    return result
+
+
+def fit_and_save(per_sample: dict[str, tuple[list[Any], np.ndarray]], path: str) -> dict:
+    """Fit one curve per source from the ``network:e8r1``-like rows and the default row; save; print."""
+    by_source: dict[str, tuple[list[float], list[float]]] = defaultdict(lambda: ([], []))
+    for spec, (estimates, errors) in per_sample.items():
+        if spec not in ("default", "network:e8r1"):
+            continue
+        for estimate, error in zip(estimates, errors, strict=True):
+            if not estimate.answered or "score" not in estimate.extra:
+                continue
+            scores, errs = by_source[estimate.source]
+            scores.append(float(estimate.extra["score"]))
+            errs.append(float(error))
+    calibration = Calibration(
+        {source: fit_curve(s, e) for source, (s, e) in by_source.items()},
+        "fitted by `upright benchmark real --fit-calibration` on the seeded tilts of the real dev split",
+    )
+    calibration.save(path)
+    rows = []
+    for source, curve in calibration.curves.items():
+        for score, p, m in zip(curve.scores, curve.probability, curve.median_error, strict=True):
+            rows.append([source, curve.samples, round(score, 3), p, m])
+    print_table(["source", "samples", "score (knot)", "P(error ≤ 5°)", "median error (°)"], rows, "Calibration")
+    print(f"saved {path}")
+    return calibration.to_json()

@@ -1,0 +1,15 @@
+# The network's answer settled by the global line evidence (upright.methods.HybridMethod): the candidate
+# verticals of the whole panorama within clip(3σ, 10°, max_radius_deg) of the network's estimate (σ its
+# calibrated expected error) compete; the prior is kept only when none has enough evidence. The default method.
+_target_: upright.methods.HybridMethod
+prior:
+  _target_: upright.methods.NetworkMethod
+  checkpoint: null
+  ensemble: 8
+  refine_steps: 1
+  calibration: null
+  generate: false
+  device: cpu
+  batch_size: 16
+vp: {}
+max_radius_deg: 45.0

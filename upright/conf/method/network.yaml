@@ -1,0 +1,10 @@
+# The trained network alone (upright.methods.NetworkMethod).
+# checkpoint: null = the shipped real-photo model (upright/weights/); else a train.py checkpoint.
+_target_: upright.methods.NetworkMethod
+checkpoint: null
+ensemble: 8             # rotation ensembling: K exactly rotated copies (yaw shifts and mirrors); 1 = off
+refine_steps: 1         # iterative refinement: correct by the estimate, estimate the residual, compose; 0 = off
+calibration: null       # confidence curves (JSON); null = the shipped ones for the shipped model
+generate: false         # also the network's generated upright image (mode=lut; needs a LUT head)
+device: cpu
+batch_size: 16

@@ -1,0 +1,135 @@
+"""Confidence calibration: a monotone map from a method's raw score to P(up error ≤ 5°) and a median error.
+
+Each :class:`~upright.methods.base.Estimate` carries a raw score where higher means surer: for the network the
+negative spread of its rotation ensemble (degrees), for a line answer the strength of its evidence times its
+agreement with the prior. Scores of different sources are not comparable, so the calibration holds one curve
+per source (``network``, ``manhattan``, ``horizon``, ``prior``). A curve is fitted by isotonic regression
+(pool-adjacent-violators) of ``error ≤ 5°`` on the score over a labelled set — for the shipped model the
+seeded tilts of the real dev panoramas (``upright benchmark real --fit-calibration``) — and summarised by
+knots between which it is interpolated linearly; the median error per score bin gives ``sigma_deg``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+#: the error (degrees) whose probability the confidence is
+CONFIDENCE_THRESHOLD_DEG = 5.0
+
+
+def isotonic(values: Sequence[float], weights: Sequence[float] | None = None) -> np.ndarray:
+    """Non-decreasing least-squares fit to ``values`` (in the given order): pool adjacent violators."""
+    y = np.asarray(values, dtype=np.float64)
+    w = np.ones_like(y) if weights is None else np.asarray(weights, dtype=np.float64)
+    means, sizes, counts = [], [], []
+    for value, weight in zip(y, w, strict=True):
+        means.append(value)
+        sizes.append(weight)
+        counts.append(1)
+        while len(means) > 1 and means[-2] > means[-1]:
+            total = sizes[-2] + sizes[-1]
+            merged = (means[-2] * sizes[-2] + means[-1] * sizes[-1]) / total
+            count = counts[-2] + counts[-1]
+            del means[-1], sizes[-1], counts[-1]
+            means[-1], sizes[-1], counts[-1] = merged, total, count
+    return np.repeat(means, counts)
+
+
+@dataclass
+class Curve:
+    """Knots (score, P(error ≤ 5°), median error) of one source, scores increasing."""
+
+    scores: list[float]
+    probability: list[float]
+    median_error: list[float]
+    samples: int = 0
+
+    def __call__(self, score: float) -> tuple[float, float]:
+        """(confidence, sigma_deg) at a raw score (clamped to the fitted range)."""
+        if not self.scores:
+            return 0.0, math.nan
+        p = float(np.interp(score, self.scores, self.probability))
+        sigma = float(np.interp(score, self.scores, self.median_error))
+        return p, sigma
+
+
+def fit_curve(scores: Sequence[float], errors: Sequence[float], bins: int = 6) -> Curve:
+    """Isotonic P(error ≤ 5°) and a non-increasing median error against the score, at ``bins`` quantile knots."""
+    order = np.argsort(np.asarray(scores, dtype=np.float64), kind="stable")
+    s = np.asarray(scores, dtype=np.float64)[order]
+    e = np.asarray(errors, dtype=np.float64)[order]
+    if s.size == 0:
+        return Curve([], [], [], 0)
+    hit = isotonic((e <= CONFIDENCE_THRESHOLD_DEG).astype(np.float64))
+    groups = [g for g in np.array_split(np.arange(s.size), min(bins, s.size)) if g.size]
+    knots = [float(np.mean(s[g])) for g in groups]
+    probability = [float(np.mean(hit[g])) for g in groups]
+    medians = [float(np.median(e[g])) for g in groups]
+    medians = list(-isotonic([-m for m in medians]))  # surer bins never have a larger median error
+    return Curve(knots, probability, [float(m) for m in medians], int(s.size))
+
+
+@dataclass
+class Calibration:
+    """One :class:`Curve` per source; ``uncalibrated`` sources fall back to :meth:`default`."""
+
+    curves: dict[str, Curve] = field(default_factory=dict)
+    description: str = ""
+
+    def __call__(self, source: str, score: float) -> tuple[float, float]:
+        """(confidence, sigma_deg) of a raw score of one source."""
+        curve = self.curves.get(source)
+        if curve is None or not curve.scores:
+            return self.default(source, score)
+        return curve(score)
+
+    @staticmethod
+    def default(source: str, score: float) -> tuple[float, float]:
+        """An uncalibrated guess: a network's ensemble spread s (score −s) read as σ ≈ 2 + 1.5·s; a line answer's
+        strength as its probability (σ 2°); a fallback inherits its prior's score."""
+        if source in ("network", "prior"):
+            sigma = 2.0 + 1.5 * max(-score, 0.0)
+            return float(math.exp(-sigma / 6.0)), sigma
+        return float(min(max(score, 0.0), 1.0)), 2.0
+
+    def to_json(self) -> dict:
+        return {
+            "description": self.description,
+            "threshold_deg": CONFIDENCE_THRESHOLD_DEG,
+            "curves": {
+                name: {
+                    "scores": c.scores,
+                    "probability": c.probability,
+                    "median_error": c.median_error,
+                    "samples": c.samples,
+                }
+                for name, c in self.curves.items()
+            },
+        }
+
+    @classmethod
+    def from_json(cls, data: Mapping) -> Calibration:
+        curves = {
+            name: Curve(list(c["scores"]), list(c["probability"]), list(c["median_error"]), int(c.get("samples", 0)))
+            for name, c in dict(data.get("curves", {})).items()
+        }
+        return cls(curves, str(data.get("description", "")))
+
+    @classmethod
+    def load(cls, path: str | Path) -> Calibration:
+        path = Path(path)
+        try:
+            return cls.from_json(json.loads(path.read_text()))
+        except (OSError, ValueError, KeyError, TypeError) as error:
+            raise ValueError(f"{path}: not a calibration file ({error})") from error
+
+    def save(self, path: str | Path) -> Path:
+        path = Path(path)
+        path.write_text(json.dumps(self.to_json(), indent=2))
+        return path

@@ -1,0 +1,130 @@
+"""The training-free line method and the hybrid (a prior method's answer settled by the global line evidence)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from upright.classical.vp import VPConfig, _estimate_from_segments, _segments, choose_with_prior
+from upright.methods.base import Estimate, Method
+from upright.methods.calibration import Calibration
+
+__all__ = ["HybridMethod", "LineMethod"]
+
+
+def _config(vp: VPConfig | Mapping[str, Any] | None) -> VPConfig:
+    return vp if isinstance(vp, VPConfig) else VPConfig(**dict(vp or {}))
+
+
+class LineMethod(Method):
+    """Training-free: :func:`upright.classical.estimate_up` (vertical vanishing direction, horizon); declines
+    (an unanswered :class:`Estimate`) when the evidence is weak.
+
+    Args:
+        vp: :class:`upright.classical.VPConfig` or its fields.
+        calibration: maps the line confidence to P(error ≤ 5°) (default: the line confidence itself).
+    """
+
+    name = "vp"
+
+    def __init__(self, vp: VPConfig | Mapping[str, Any] | None = None, calibration: Calibration | None = None) -> None:
+        self.config = _config(vp)
+        self.calibration = calibration or Calibration()
+
+    def estimate(self, images: Sequence[np.ndarray]) -> list[Estimate]:
+        out = []
+        for image in images:
+            small, segs = _segments(image, self.config)
+            result = _estimate_from_segments(small, segs, self.config)
+            if result is None:
+                out.append(Estimate.declined(extra={"segments": len(segs)}))
+                continue
+            confidence, sigma = self.calibration(result.source, result.confidence)
+            out.append(
+                Estimate.from_up(
+                    result.up,
+                    confidence=confidence,
+                    sigma_deg=sigma,
+                    source=result.source,
+                    extra={"score": result.confidence, "inliers": result.inliers, "segments": result.segments},
+                )
+            )
+        return out
+
+
+class HybridMethod(Method):
+    """A prior method (the network) settled by the global line evidence (:func:`upright.classical.refine_with_prior`).
+
+    The prior's expected error (``sigma_deg`` of its estimate) sets the acceptance radius around it
+    (``clip(3σ, 10°, max_radius_deg)``); among the candidate verticals of the whole panorama inside it, the
+    best-supported one near the prior answers, oriented by the prior. Without such a candidate the prior's
+    own estimate is kept (``source="prior"``). It always answers.
+
+    Args:
+        prior: the method giving the prior (a :class:`~upright.methods.network.NetworkMethod`).
+        vp: :class:`upright.classical.VPConfig` or its fields.
+        max_radius_deg: the largest acceptance radius, degrees.
+        calibration: confidence curves of the line answers (default: the prior's calibration).
+    """
+
+    name = "hybrid"
+
+    def __init__(
+        self,
+        prior: Method,
+        vp: VPConfig | Mapping[str, Any] | None = None,
+        max_radius_deg: float = 45.0,
+        calibration: Calibration | None = None,
+    ) -> None:
+        self.prior = prior
+        self.network = getattr(prior, "network", None)
+        self.config = _config(vp)
+        self.max_radius_deg = float(max_radius_deg)
+        self.calibration = calibration or getattr(prior, "calibration", None) or Calibration()
+
+    def to(self, device: Any) -> HybridMethod:
+        self.prior.to(device)
+        return self
+
+    def estimate(self, images: Sequence[np.ndarray]) -> list[Estimate]:
+        priors = self.prior.estimate(images)
+        out = []
+        for image, prior in zip(images, priors, strict=True):
+            if not prior.answered:
+                out.append(prior)
+                continue
+            sigma = prior.sigma_deg if np.isfinite(prior.sigma_deg) else 10.0
+            small, segs = _segments(image, self.config)
+            result = choose_with_prior(segs, small, prior.up, sigma, self.max_radius_deg, self.config)
+            extra = {**prior.extra, "prior_pitch": prior.pitch, "prior_roll": prior.roll, "prior_sigma_deg": sigma}
+            if result.fallback:
+                out.append(
+                    Estimate(
+                        up=prior.up,
+                        confidence=prior.confidence,
+                        sigma_deg=prior.sigma_deg,
+                        source="prior",
+                        pitch=prior.pitch,
+                        roll=prior.roll,
+                        generated=prior.generated,
+                        extra=extra,
+                    )
+                )
+                continue
+            agreement = float(np.degrees(np.arccos(np.clip(result.up @ prior.up, -1.0, 1.0))))
+            score = result.confidence * float(np.exp(-0.5 * (agreement / max(sigma, 5.0)) ** 2))
+            confidence, line_sigma = self.calibration(result.source, score)
+            extra.update(score=score, line_confidence=result.confidence, prior_agreement_deg=agreement)
+            out.append(
+                Estimate.from_up(
+                    result.up,
+                    confidence=confidence,
+                    sigma_deg=line_sigma,
+                    source=result.source,
+                    generated=prior.generated,
+                    extra=extra,
+                )
+            )
+        return out

@@ -1,0 +1,246 @@
+"""The trained network as an upright method, with two inference switches that use the sphere's symmetry.
+
+* **Rotation ensembling** (``ensemble=K``): the network also sees K − 1 exactly rotated copies of its input —
+  rotations about the camera's vertical axis (whole-column shifts by 360°/⌈K/2⌉) and left-right mirrors, both
+  pure pixel permutations — and each copy's up vector is mapped back by the inverse rotation. A copy
+  T_Q(d) = T(Qᵀ·d) of a camera with up vector u shows up vector Q·u, so u = Qᵀ·u_k. The K answers are combined
+  by a robust (Cauchy-weighted) mean on the sphere; their median angular deviation from it, the *spread*, is
+  the raw score of the confidence.
+* **Iterative refinement** (``refine_steps=n``): correct the panorama by the estimate (angle compensation at
+  4× the network's input size, then area-resized), estimate the residual tilt of the nearly upright result
+  and compose: u ← R(u)·u_residual. The network is most accurate near upright, so each step shrinks the error.
+
+The network sees the ORIGINAL panorama resized (area interpolation) to its input size ``h × 2h``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from upright.data.io import resize_panorama
+from upright.geometry import (
+    correct,
+    erp_to_cube,
+    lut_rotation,
+    rotation_matrix,
+    sample_directions,
+    up_vector,
+    up_vector_to_angles,
+)
+from upright.methods.base import Estimate, Method
+from upright.methods.calibration import Calibration
+
+__all__ = ["NetworkMethod", "copy_rotations", "robust_mean", "angles_from_lut"]
+
+
+def angles_from_lut(lut: Tensor) -> Tensor:
+    """(pitch, roll) B×2 degrees of the rotation best fitting a LUT (B×3×H×W ≈ R·d)."""
+    return up_vector_to_angles(lut_rotation(lut)[..., :, 2])
+
+
+def copy_rotations(count: int, width: int) -> list[tuple[int, bool, np.ndarray]]:
+    """The K exact copies of rotation ensembling: (column shift, mirrored, Q) with T_Q(d) = T(Qᵀ·d).
+
+    Copy k is mirrored when k is odd and shifted by ``width·(k // 2) / ⌈K/2⌉`` columns (rounded to a whole
+    column, so the copy is an exact pixel permutation; Q uses the rounded shift). Q = Rz(ψ) for a shift that
+    moves the content ψ = 360°·shift/width to the right, times diag(1, −1, 1) for a mirror (lon → −lon).
+    """
+    if count < 1:
+        raise ValueError(f"ensemble must be at least 1, got {count}")
+    yaws = math.ceil(count / 2) if count > 1 else 1
+    copies = []
+    for k in range(count):
+        shift = int(round(width * (k // 2) / yaws)) % width
+        psi = 2 * math.pi * shift / width
+        c, s = math.cos(psi), math.sin(psi)
+        q = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        mirrored = k % 2 == 1
+        if mirrored:
+            q = q @ np.diag([1.0, -1.0, 1.0])  # mirror first (T(M d)), then shift
+        copies.append((shift, mirrored, q))
+    return copies
+
+
+def _apply_copy(erp: Tensor, shift: int, mirrored: bool) -> Tensor:
+    """T_Q of B×3×H×W images: mirror (column j → W − 1 − j), then roll the columns right by ``shift``."""
+    if mirrored:
+        erp = erp.flip(-1)
+    return torch.roll(erp, shift, dims=-1) if shift else erp
+
+
+def robust_mean(vectors: np.ndarray, scale_deg: float = 3.0, iterations: int = 10) -> tuple[np.ndarray, float]:
+    """Cauchy-weighted mean direction of ``K×3`` unit vectors and their median angular deviation from it."""
+    v = vectors / np.linalg.norm(vectors, axis=-1, keepdims=True)
+    mean = v.sum(0)
+    mean = mean / np.linalg.norm(mean)
+    for _ in range(iterations):
+        theta = np.degrees(np.arccos(np.clip(v @ mean, -1.0, 1.0)))
+        weights = 1.0 / (1.0 + (theta / scale_deg) ** 2)
+        new = (weights[:, None] * v).sum(0)
+        new = new / np.linalg.norm(new)
+        if float(new @ mean) > math.cos(math.radians(1e-4)):
+            mean = new
+            break
+        mean = new
+    theta = np.degrees(np.arccos(np.clip(v @ mean, -1.0, 1.0)))
+    return mean, float(np.median(theta))
+
+
+class NetworkMethod(Method):
+    """A trained network as a :class:`~upright.methods.base.Method`.
+
+    Args:
+        checkpoint: a training checkpoint or shipped weights file (``torch.load(weights_only=True)``);
+            ``None`` loads the shipped real-photo model (:func:`upright.weights.shipped_weights`).
+        network: an already built network instead of ``checkpoint`` (any module with ``img_height`` whose
+            ``forward(erp, cube)`` returns ``angles`` and/or ``lut``).
+        ensemble: K copies for rotation ensembling (1 = off).
+        refine_steps: iterative refinement steps (0 = off).
+        calibration: a calibration file (JSON, :mod:`upright.methods.calibration`); by default the one shipped
+            beside the weights when they are the shipped ones, else the uncalibrated default.
+        generate: also return the network's generated upright panorama (needs a LUT head).
+        device: ``cpu``, ``cuda``, ``auto``, ...
+        batch_size: panoramas per network call.
+    """
+
+    name = "network"
+
+    def __init__(
+        self,
+        checkpoint: str | Path | None = None,
+        *,
+        network: torch.nn.Module | None = None,
+        ensemble: int = 1,
+        refine_steps: int = 0,
+        calibration: str | Path | Calibration | None = None,
+        generate: bool = False,
+        device: str | torch.device | None = "cpu",
+        batch_size: int = 16,
+    ) -> None:
+        from upright.api import load_checkpoint, resolve_device
+        from upright.weights import shipped_calibration, shipped_weights
+
+        if ensemble < 1 or refine_steps < 0:
+            raise ValueError(f"ensemble must be >= 1 and refine_steps >= 0, got {ensemble}, {refine_steps}")
+        self.source = "network module"
+        if network is None:
+            path = Path(checkpoint) if checkpoint is not None else shipped_weights()
+            network, _ = load_checkpoint(path)
+            self.source = str(path)
+            if calibration is None and checkpoint is None:
+                calibration = shipped_calibration()
+        if isinstance(calibration, str | Path):
+            calibration = Calibration.load(calibration)
+        self.calibration = calibration or Calibration()
+        self.device = resolve_device(device)
+        self.network = network.to(self.device).eval()
+        self.img_height = int(getattr(network, "img_height", 0))
+        if self.img_height < 8:
+            raise ValueError(f"{self.source}: the network has no usable img_height ({self.img_height})")
+        self.ensemble, self.refine_steps = int(ensemble), int(refine_steps)
+        self.generate, self.batch_size = generate, int(batch_size)
+        heads = getattr(self.network, "heads", None)
+        if isinstance(heads, torch.nn.ModuleDict):
+            self.has_angles, self.has_lut = "angle" in heads, "lut" in heads
+        else:  # any other module: look at what it returns
+            with torch.no_grad():
+                outputs = self._outputs(torch.zeros(1, 3, self.img_height, 2 * self.img_height, device=self.device))
+            self.has_angles, self.has_lut = "angles" in outputs, "lut" in outputs
+        if generate and not self.has_lut:
+            raise ValueError(f"{self.source}: mode=lut needs a network with a LUT head")
+
+    def to(self, device: str | torch.device) -> NetworkMethod:
+        from upright.api import resolve_device
+
+        self.device = resolve_device(device)
+        self.network.to(self.device)
+        return self
+
+    # -- network calls -----------------------------------------------------------------------------------------
+    def _outputs(self, erp: Tensor) -> dict[str, Tensor]:
+        return self.network(erp, erp_to_cube(erp, self.img_height // 2))
+
+    def _up(self, erp: Tensor) -> Tensor:
+        """B×3 up vectors of B×3×h×2h float inputs (one forward)."""
+        outputs = self._outputs(erp)
+        angles = outputs["angles"] if "angles" in outputs else angles_from_lut(outputs["lut"].float())
+        return up_vector(angles[:, 0].float(), angles[:, 1].float()).double().cpu()
+
+    def _ensemble_up(self, erp: Tensor) -> tuple[np.ndarray, np.ndarray]:
+        """(B×3 robust-mean up vectors, B spreads in degrees) of B×3×h×2h inputs."""
+        copies = copy_rotations(self.ensemble, erp.shape[-1])
+        stacked = torch.cat([_apply_copy(erp, shift, mirrored) for shift, mirrored, _ in copies])
+        ups = self._up(stacked).numpy().reshape(len(copies), erp.shape[0], 3)  # K×B×3
+        ups = np.einsum("kji,kbj->kbi", np.stack([q for _, _, q in copies]), ups)  # Qᵀ·u_k
+        means, spreads = zip(*(robust_mean(ups[:, b]) for b in range(erp.shape[0])), strict=True)
+        return np.stack(means), np.asarray(spreads) if len(copies) > 1 else np.zeros(erp.shape[0])
+
+    @staticmethod
+    def _as_float(images: Sequence[np.ndarray], height: int, device: torch.device) -> Tensor:
+        batch = np.stack([resize_panorama(image, height) for image in images])  # B×h×2h×3 uint8
+        return torch.from_numpy(batch).to(device).permute(0, 3, 1, 2).float().div_(255.0).contiguous()
+
+    def _corrected_inputs(self, fine: Tensor, ups: np.ndarray) -> Tensor:
+        """The network inputs of the panoramas corrected by their current estimates (from the 4× copies)."""
+        angles = up_vector_to_angles(torch.as_tensor(ups)).float().to(fine.device)
+        upright = correct(fine, angles[:, 0], angles[:, 1]).clamp_(0.0, 1.0)
+        return torch.nn.functional.interpolate(upright, size=(self.img_height, 2 * self.img_height), mode="area")
+
+    def estimate(self, images: Sequence[np.ndarray]) -> list[Estimate]:
+        out: list[Estimate] = []
+        for start in range(0, len(images), self.batch_size):
+            out.extend(self._estimate_batch(images[start : start + self.batch_size]))
+        return out
+
+    def _estimate_batch(self, images: Sequence[np.ndarray]) -> list[Estimate]:
+        h = self.img_height
+        with torch.no_grad():
+            erp = self._as_float(images, h, self.device)
+            ups, spreads = self._ensemble_up(erp)
+            steps = []
+            if self.refine_steps:
+                fine = self._as_float(images, 4 * h, self.device)
+                for _ in range(self.refine_steps):
+                    residual, spreads = self._ensemble_up(self._corrected_inputs(fine, ups))
+                    rotations = rotation_matrix(*up_vector_to_angles(torch.as_tensor(ups)).unbind(-1)).numpy()
+                    new = np.einsum("bij,bj->bi", rotations, residual)
+                    steps.append(np.degrees(np.arccos(np.clip((new * ups).sum(-1), -1.0, 1.0))))
+                    ups = new
+            generated: list[np.ndarray | None] = [None] * len(images)
+            if self.generate:
+                lut = self._outputs(erp)["lut"]
+                image = sample_directions(erp, lut.to(erp.dtype)).clamp_(0, 1)
+                generated = list(image.mul_(255.0).round_().to(torch.uint8).permute(0, 2, 3, 1).cpu().numpy())
+        results = []
+        for b in range(len(images)):
+            score = -float(spreads[b])
+            confidence, sigma = self.calibration("network", score)
+            extra: dict[str, Any] = {"score": score}
+            if self.ensemble > 1:
+                extra["spread_deg"] = float(spreads[b])
+            if steps:
+                extra["refine_step_deg"] = [float(s[b]) for s in steps]
+            results.append(
+                Estimate.from_up(
+                    ups[b],
+                    confidence=confidence,
+                    sigma_deg=sigma,
+                    source="network",
+                    generated=generated[b],
+                    extra=extra,
+                )
+            )
+        return results
+
+    def __repr__(self) -> str:
+        return (
+            f"NetworkMethod({self.source!r}, img_height={self.img_height}, ensemble={self.ensemble}, "
+            f"refine_steps={self.refine_steps}, device={str(self.device)!r})"
+        )

@@ -1,0 +1,118 @@
+"""Any :class:`~upright.methods.base.Method` as a LightningModule, so that ``python eval.py method=…`` scores the
+network, the line method and the hybrid on the same tilts with the same metrics (and under DDP).
+
+Keys (``test/…``):
+
+* the angle keys of :class:`upright.metrics.AngleMetrics` over ALL samples — a declined sample counts as a
+  miss (scored with the antipode of the truth, a 180° error);
+* the same keys under ``test/answered/…`` over the answered samples only;
+* ``test/coverage`` (fraction answered), ``test/fallback`` (hybrid: fraction where the prior was kept),
+  ``test/confidence`` (mean confidence).
+
+Per-sample ``predictions_test.csv`` (answered samples) and ``estimates_test.csv`` (every sample: source,
+confidence, expected error, error) are written to the run directory.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import lightning as L
+import numpy as np
+import torch
+from torch import Tensor
+from torchmetrics import SumMetric
+
+from upright.geometry import up_vector, up_vector_to_angles
+from upright.methods.base import Method
+from upright.metrics import AngleMetrics
+from upright.metrics.functional import up_vector_error
+from upright.metrics.records import sample_ids, write_predictions
+
+ESTIMATE_FIELDS = ("index", "source", "evidence", "confidence", "sigma_deg", "score", "up_error")
+
+
+def to_uint8_images(erp: Tensor) -> list[np.ndarray]:
+    """B×3×H×W float [0, 1] → B uint8 H×W×3 RGB arrays (what a method reads from a file)."""
+    array = erp.detach().float().clamp(0, 1).mul(255.0).round_().to(torch.uint8).permute(0, 2, 3, 1).cpu().numpy()
+    return list(array)
+
+
+class MethodSystem(L.LightningModule):
+    """Scores one method on the test split.
+
+    Args:
+        method: the method (e.g. built from ``upright/conf/method/*.yaml`` by :func:`upright.methods.build_method`).
+    """
+
+    def __init__(self, method: Method) -> None:
+        super().__init__()
+        self.method = method
+        self.all_metrics = AngleMetrics(prefix="test")
+        self.answered_metrics = AngleMetrics(prefix="test/answered")
+        # torchmetrics states: summed / concatenated across DDP ranks before compute
+        self.seen, self.answered, self.fallbacks, self.confidence = SumMetric(), SumMetric(), SumMetric(), SumMetric()
+        self._rows: list[list[object]] = []
+        self._answered_ids: list[tuple[int, str]] = []
+
+    def on_test_epoch_start(self) -> None:
+        self._rows, self._answered_ids = [], []
+
+    def test_step(self, batch: dict, batch_idx: int) -> None:
+        estimates = self.method.estimate(to_uint8_images(batch["erp"]))
+        target = batch["angles"].detach().double().cpu()
+        ids = sample_ids(batch)
+        preds, answered = [], []
+        for k, estimate in enumerate(estimates):
+            if estimate.answered:
+                preds.append([estimate.pitch, estimate.roll])
+                answered.append(k)
+            else:  # a miss: the antipode of the truth
+                flipped = -up_vector(*target[k].tolist()).double()
+                preds.append(up_vector_to_angles(flipped).tolist())
+        pred = torch.tensor(preds, dtype=torch.float64)
+        self.all_metrics.update(pred, target)
+        if answered:
+            self.answered_metrics.update(pred[answered], target[answered])
+            self._answered_ids += [ids[k] for k in answered]
+        errors = up_vector_error(pred, target).tolist()
+        for k, estimate in enumerate(estimates):
+            self._rows.append(
+                [
+                    ids[k][0],
+                    ids[k][1],
+                    estimate.source,
+                    f"{estimate.confidence:.4f}",
+                    f"{estimate.sigma_deg:.3f}",
+                    f"{float(estimate.extra.get('score', float('nan'))):.4f}",
+                    f"{errors[k]:.4f}" if estimate.answered else "",
+                ]
+            )
+        n = len(estimates)
+        self.seen.update(torch.tensor(float(n)))
+        self.answered.update(torch.tensor(float(len(answered))))
+        self.fallbacks.update(torch.tensor(float(sum(e.source == "prior" for e in estimates))))
+        self.confidence.update(torch.tensor(float(sum(e.confidence for e in estimates))))
+
+    def on_test_epoch_end(self) -> None:
+        seen = self.seen.compute().clamp_min(1.0)
+        values: dict[str, Tensor] = {
+            "test/coverage": self.answered.compute() / seen,
+            "test/confidence": self.confidence.compute() / seen,
+        }
+        if getattr(self.method, "name", "") == "hybrid":
+            values["test/fallback"] = self.fallbacks.compute() / seen
+        values.update(self.all_metrics.compute())
+        values.update(self.answered_metrics.compute())
+        if self.trainer is not None and self.trainer.is_global_zero:
+            root = Path(self.trainer.default_root_dir)
+            write_predictions(root / "predictions_test.csv", self._answered_ids, self.answered_metrics.per_sample())
+            with (root / "estimates_test.csv").open("w", newline="") as handle:
+                writer = csv.writer(handle)
+                writer.writerow(ESTIMATE_FIELDS)
+                writer.writerows(self._rows)
+        for metric in (self.all_metrics, self.answered_metrics, self.seen, self.answered, self.fallbacks):
+            metric.reset()
+        self.confidence.reset()
+        self.log_dict({k: v.float() for k, v in values.items()}, sync_dist=False)

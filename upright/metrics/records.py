@@ -1,0 +1,39 @@
+"""Per-sample records of an evaluation: which samples were scored and what each method answered."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from torch import Tensor
+
+PREDICTION_FIELDS = ("index", "source", "gt_pitch", "gt_roll", "pred_pitch", "pred_roll", "angle_error", "up_error")
+
+
+def write_predictions(path: str | Path, samples: list[tuple[int, str]], per_sample: Mapping[str, Tensor]) -> Path:
+    """Per-sample test predictions (degrees) as CSV, for plots and for comparing methods on the same tilts.
+
+    ``samples``: (index, source) of every scored sample, in the order of ``per_sample`` (see
+    :meth:`upright.metrics.AngleMetrics.per_sample`); a sample without prediction (declined) has no row.
+    """
+    import csv
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    pred, target = per_sample["pred"].tolist(), per_sample["target"].tolist()
+    angle, up = per_sample["angle"].tolist(), per_sample["up"].tolist()
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(PREDICTION_FIELDS)
+        for (index, source), p, t, a, u in zip(samples, pred, target, angle, up, strict=True):
+            writer.writerow([index, source, *(f"{v:.4f}" for v in (*t, *p, a, u))])
+    return path
+
+
+def sample_ids(batch: Mapping[str, Any]) -> list[tuple[int, str]]:
+    """(index, source) of every sample of a collated batch (missing keys give -1 / "")."""
+    n = batch["erp"].shape[0]
+    indices = batch.get("index", [-1] * n)
+    indices = indices.tolist() if isinstance(indices, Tensor) else list(indices)
+    return list(zip(indices, batch.get("source", [""] * n), strict=True))

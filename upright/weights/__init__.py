@@ -1,0 +1,57 @@
+"""The weights shipped inside the package: the real-photo model of ``python train.py experiment=real_cpu``.
+
+``real_cpu.pt`` holds only the network's state dict and its plain-data hyper-parameters (loadable with
+``torch.load(weights_only=True)``), ``real_cpu.calibration.json`` the confidence curves fitted for it, and
+``MODEL_CARD.md`` the data, command, revision, training time and metrics. :func:`strip_checkpoint` makes such a
+file from a training checkpoint (``upright ship-weights CKPT``).
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+import torch
+
+__all__ = ["SHIPPED", "shipped_calibration", "shipped_weights", "strip_checkpoint"]
+
+SHIPPED = "real_cpu"
+
+
+def _file(name: str) -> Path:
+    return Path(str(resources.files("upright.weights").joinpath(name)))
+
+
+def shipped_weights() -> Path:
+    """Path of the shipped network weights; FileNotFoundError (with the command that makes them) if absent."""
+    path = _file(f"{SHIPPED}.pt")
+    if not path.is_file():
+        raise FileNotFoundError(
+            f"{path}: the shipped weights are missing from this installation; reproduce them with "
+            "`python train.py experiment=real_cpu` and `upright ship-weights <run>/checkpoints/last.ckpt`, "
+            "or pass a checkpoint (--ckpt PATH)"
+        )
+    return path
+
+
+def shipped_calibration() -> Path | None:
+    """Path of the shipped confidence calibration, or None when it is absent."""
+    path = _file(f"{SHIPPED}.calibration.json")
+    return path if path.is_file() else None
+
+
+def strip_checkpoint(checkpoint: str | Path, out: str | Path) -> Path:
+    """Write the network weights (fp32 state dict) and network hyper-parameters of a training checkpoint to
+    ``out``, readable with ``torch.load(weights_only=True)`` and by :func:`upright.api.load_checkpoint`."""
+    source = torch.load(Path(checkpoint), map_location="cpu", weights_only=True)
+    network = dict((source.get("hyper_parameters") or {}).get("network") or {})
+    state = {
+        k: v.float() if v.is_floating_point() else v for k, v in source["state_dict"].items() if k.startswith("net.")
+    }
+    if not network or not state:
+        raise ValueError(f"{checkpoint}: not a training checkpoint of upright (no network hyper-parameters/weights)")
+    network.pop("pretrained_path", None)
+    out = Path(out)
+    torch.save({"state_dict": state, "hyper_parameters": {"network": network}}, out)
+    torch.load(out, map_location="cpu", weights_only=True)  # proves the file loads without pickled code
+    return out
