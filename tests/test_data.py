@@ -63,6 +63,10 @@ def test_fresh_tilts_are_uniform_and_integer_option():
     assert abs(np.corrcoef(draws.T)[0, 1]) < 0.05
     integers = [TiltSampler(integer=True, seed=1)(i) for i in range(20)]
     assert all(float(p).is_integer() and float(r).is_integer() for p, r in integers)
+    # Integers are uniform: the end values ±3 get the same mass as the interior ones (not half).
+    small = np.array([TiltSampler(3, 3, integer=True, seed=2)(i) for i in range(14000)])
+    counts = np.array([(small[:, 0] == v).sum() for v in range(-3, 4)])
+    assert counts.min() > 1700 and counts.max() < 2300, counts
     with pytest.raises(ValueError, match="max_pitch"):
         TiltSampler(max_pitch=120)
 

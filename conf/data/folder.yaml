@@ -1,4 +1,4 @@
-# Any directory tree of upright ERP panoramas: data.root=/path/to/panos. Splits are taken from
+# Any directory tree of upright ERP panoramas: data.source.root=/path/to/panos. Splits are taken from
 # split_file sections (markdown "## train" + "- name" lines) or, by default, the same folder for all three
 # (set data.val.root / data.test.root to other folders for real use).
 _target_: upright.data.PanoramaDataModule

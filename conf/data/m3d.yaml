@@ -1,4 +1,4 @@
-# Matterport3D upright panoramas: data.root with train/, val/, test/ sub-folders.
+# Matterport3D upright panoramas: data.source.root with train/, val/, test/ sub-folders.
 defaults:
   - folder
   - _self_

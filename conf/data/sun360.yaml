@@ -1,4 +1,4 @@
-# SUN360 upright panoramas (indoor/outdoor/others), 70/15/15: point data.root at the upright images,
+# SUN360 upright panoramas (indoor/outdoor/others), 70/15/15: point data.source.root at the upright images,
 # one sub-folder per split (train/, val/, test/). Tilts are drawn on the fly, ±90° as in the paper.
 defaults:
   - folder

@@ -23,6 +23,7 @@ COMMANDS = {
     "predict": "upright.cli.predict",
     "export": "upright.cli.export",
     "report": "upright.report.cli",
+    "ship-weights": "upright.cli.ship",
 }
 
 

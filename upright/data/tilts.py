@@ -25,7 +25,8 @@ class TiltSampler:
     Args:
         max_pitch: half-range of pitch in degrees (0–90).
         max_roll: half-range of roll in degrees (0–90).
-        integer: round to integer degrees (the authors' lists use integers).
+        integer: integer degrees, uniform over {−max, …, max} (the authors' lists use integers); rounding a
+            continuous draw would give the end values half the mass of the others.
         seed: ``None`` draws fresh tilts from torch's (per-worker seeded) RNG on every call; an int makes the
             tilt of sample ``index`` a pure function of (seed, index).
     """
@@ -50,10 +51,14 @@ class TiltSampler:
             u = torch.rand(2, dtype=torch.float64).numpy()
         else:
             u = np.random.default_rng([self.seed, index]).random(2)
+        if self.integer:  # uniform over the 2·floor(max) + 1 integers
+            pitch, roll = (
+                float(np.floor(v * (2 * int(m) + 1)) - int(m))
+                for v, m in zip(u, (self.max_pitch, self.max_roll), strict=True)
+            )
+            return pitch, roll
         pitch = (2.0 * u[0] - 1.0) * self.max_pitch
         roll = (2.0 * u[1] - 1.0) * self.max_roll
-        if self.integer:
-            pitch, roll = float(np.round(pitch)), float(np.round(roll))
         return float(pitch), float(roll)
 
 
