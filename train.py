@@ -9,7 +9,7 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
-from upright.cli.train import run
+from upright.cli.train import check_sweep, run
 from upright.config import register_configs
 
 register_configs()
@@ -18,6 +18,9 @@ os.environ.setdefault("PROJECT_ROOT", str(Path(__file__).resolve().parent))  # $
 
 @hydra.main(version_base="1.3", config_path="conf", config_name="train")
 def main(cfg: DictConfig) -> float | None:
+    from hydra.core.hydra_config import HydraConfig
+
+    check_sweep(HydraConfig.get())
     metrics = run(cfg)
     return metrics.get(cfg.monitor)  # what a sweeper optimises
 

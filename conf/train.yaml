@@ -10,7 +10,7 @@ defaults:
   - alignment: imp
   - branches: full
   - task: joint
-  - loss: paper
+  - loss: official        # the released code's loss (only its live terms train); loss=paper: Eqs. 12-16 as written
   - trainer: cpu
   - logger: csv
   - callbacks: default

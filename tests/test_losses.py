@@ -78,7 +78,7 @@ def test_term_values_match_numpy():
         dist = np.abs(v - v_gt).mean() if preset == "paper" else ((v - v_gt) ** 2).mean()
         assert out["lut_dist"].item() == pytest.approx(dist, rel=1e-5)
         n2 = (v**2).sum(1)
-        unit = np.abs(np.sqrt(n2) - 1).mean() if preset == "paper" else np.abs(n2 - 1).mean()
+        unit = ((np.sqrt(n2) - 1) ** 2).mean() if preset == "paper" else np.abs(n2 - 1).mean()
         assert out["lut_unit"].item() == pytest.approx(unit, rel=1e-4)
         c = loss.config
         want_lut = c["lut_weight"] * dist + c["lut_image_weight"] * out["lut_image"].item() + unit
@@ -205,8 +205,10 @@ def test_chord_loss_with_up_head():
 def test_unit_sphere_kinds():
     v = torch.zeros(1, 3, 2, 2)
     v[:, 2] = 2.0
-    assert unit_sphere_loss(v, "norm").item() == pytest.approx(1.0)
-    assert unit_sphere_loss(v, "squared_norm").item() == pytest.approx(3.0)
+    v[0, 2, 0, 0] = 3.0  # norms 3, 2, 2, 2
+    assert unit_sphere_loss(v, "norm_l2").item() == pytest.approx((4 + 1 + 1 + 1) / 4)  # Eq. 14: L2
+    assert unit_sphere_loss(v, "norm").item() == pytest.approx((2 + 1 + 1 + 1) / 4)
+    assert unit_sphere_loss(v, "squared_norm").item() == pytest.approx((8 + 3 + 3 + 3) / 4)
 
 
 def test_bad_options_raise():

@@ -181,6 +181,33 @@ def test_multirun_table6_fast_dev_run(tmp_path):
         assert json.loads((job / "metrics.json").read_text())
 
 
+def test_train_refuses_sweeps_that_would_run_the_wrong_jobs():
+    from upright.cli.train import check_sweep
+
+    check_sweep(compose_cfg(overrides=["ablation=table7", "task=angle"], hydra_cfg=True).hydra)  # a table's row
+    check_sweep(compose_cfg(overrides=["task=angle"], hydra_cfg=True).hydra)  # no table at all
+    # -m ablation=table6,table7 launches a job per table with no row set: every job would train `full`.
+    with pytest.raises(ValueError, match=r"does not set the table's rows \(task\).*one table per multirun"):
+        check_sweep(compose_cfg(overrides=["ablation=table7"], hydra_cfg=True).hydra)
+    with pytest.raises(ValueError, match="evaluation sweep.*eval.py -m ablation=robustness"):
+        check_sweep(compose_cfg(overrides=["ablation=robustness", "corruption=noise01"], hydra_cfg=True).hydra)
+
+
+@pytest.mark.parametrize("experiment", ["sun360_imp", "sun360_exp", "m3d_imp", "m3d_exp"])
+def test_released_loss_is_the_default_and_the_paper_loss_a_switch(experiment):
+    from dataclasses import asdict
+
+    from upright.config import LossSchema
+    from upright.losses import PRESETS
+
+    def values(node) -> dict:
+        return {k: (v.value if hasattr(v, "value") else v) for k, v in dict(node).items() if k in PRESETS["paper"]}
+
+    assert values(compose_cfg(overrides=[f"experiment={experiment}"]).model.loss) == PRESETS["official"]
+    assert values(compose_cfg(overrides=[f"experiment={experiment}", "loss=paper"]).model.loss) == PRESETS["paper"]
+    assert values(asdict(LossSchema())) == PRESETS["official"]  # the typed schema's defaults too
+
+
 def test_default_job_is_the_cpu_angle_job():
     cfg = compose_cfg()
     net = cfg.model.network

@@ -55,6 +55,7 @@ class LutLoss(Enum):
 
 
 class UnitSphere(Enum):
+    norm_l2 = "norm_l2"
     norm = "norm"
     squared_norm = "squared_norm"
 
@@ -90,25 +91,26 @@ class NetworkSchema:
 
 @dataclass
 class LossSchema:
-    """Arguments of :class:`upright.losses.UprightLoss` (see its docstring)."""
+    """Arguments of :class:`upright.losses.UprightLoss` (see its docstring); defaults: the ``official`` preset
+    (the released code's loss; ``loss=paper`` switches to Eqs. 12–16 as written)."""
 
     alpha: float = 1.0
-    beta: float = 1.0
+    beta: float = 10.0
     gamma: float = 10.0
     lpips_weight: float = 1.0
     tau: float = 10.0
     angle_loss: AngleLoss = AngleLoss.smooth_l1
     smooth_l1_beta: float = 1.0
     angle_image_weight: float = 1.0
-    lut_loss: LutLoss = LutLoss.l1
+    lut_loss: LutLoss = LutLoss.mse
     lut_weight: float = 1.0
-    lut_image_weight: float = 1.0
-    unit_sphere: UnitSphere = UnitSphere.norm
+    lut_image_weight: float = 2.0
+    unit_sphere: UnitSphere = UnitSphere.squared_norm
     unit_weight: float = 1.0
-    unit_sphere_grad: bool = True
-    lut_image_grad: bool = True
-    lpips_grad: bool = True
-    psnr_grad: bool = True
+    unit_sphere_grad: bool = False
+    lut_image_grad: bool = False
+    lpips_grad: bool = False
+    psnr_grad: bool = False
     lpips_path: str | None = None
     lpips_vgg_path: str | None = None
     lpips_lin_path: str | None = None

@@ -8,7 +8,8 @@ ERP; ``V̂`` the predicted LUT (B×3×H×W), ``V`` the GT LUT (:func:`upright.ge
       \qquad (12)\\
     L_{lut} &= w_{l}\,D(\hat V, V) + w_{li}\,\lVert \mathrm{sample}(T, \hat V) - U \rVert_1
       + w_{u}\,\mathrm{UnitSph}(\hat V) \qquad (13)\\
-    \mathrm{UnitSph} &= \mathrm{mean}\,\big|\lVert \hat v \rVert - 1\big| \ (\texttt{norm}) \quad\text{or}\quad
+    \mathrm{UnitSph} &= \mathrm{mean}\,(\lVert \hat v \rVert - 1)^2 \ (\texttt{norm\_l2}, \text{Eq. 14's } L2)
+      \quad\text{or}\quad \mathrm{mean}\,\big|\lVert \hat v \rVert - 1\big| \ (\texttt{norm}) \quad\text{or}\quad
       \mathrm{mean}\,\big|\lVert \hat v \rVert^2 - 1\big| \ (\texttt{squared\_norm}) \qquad (14)\\
     L_{per} &= \lambda\,\mathrm{LPIPS}(\hat U_{lut}, U) + \tau / \mathrm{PSNR}(\hat U_{lut}, U) \qquad (15)\\
     L &= \alpha L_{ang} + \beta L_{lut} + \gamma L_{per} \qquad (16)
@@ -19,8 +20,8 @@ head (``angle_loss="chord"``) the SmoothL1 term is replaced by the chord ``mean_
 
 Presets (:data:`PRESETS`; Hydra: ``conf/loss/paper.yaml``, ``conf/loss/official.yaml``):
 
-* ``paper`` — as written: L1 LUT, ``norm`` unit term, α = β = 1, γ = 10, λ = 1, τ = 10, image L1 once, every
-  term differentiable (PSNR too).
+* ``paper`` — as written: L1 LUT, ``norm_l2`` unit term (Eq. 14: an L2 between ‖v‖ and 1), α = β = 1,
+  γ = 10, λ = 1, τ = 10, image L1 once, every term differentiable (PSNR too).
 * ``official`` — as released (TRN ``forward_batch``): MSE LUT, ``squared_norm`` unit term, β = 10, LUT-image
   weight 2 (counted twice), γ = 10, λ = 1, τ = 10; the unit-sphere, LUT-image, LPIPS and PSNR terms are
   computed without gradient (they were computed under ``torch.no_grad()``/numpy), so only
@@ -51,7 +52,7 @@ log = logging.getLogger(__name__)
 
 AngleLoss = Literal["smooth_l1", "chord"]
 LutLoss = Literal["l1", "mse"]
-UnitSphere = Literal["norm", "squared_norm"]
+UnitSphere = Literal["norm_l2", "norm", "squared_norm"]
 
 #: Constructor arguments of the two presets (plain data; the Hydra yaml files mirror them).
 PRESETS: dict[str, dict[str, Any]] = {
@@ -67,7 +68,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "lut_loss": "l1",
         "lut_weight": 1.0,
         "lut_image_weight": 1.0,
-        "unit_sphere": "norm",
+        "unit_sphere": "norm_l2",
         "unit_weight": 1.0,
         "unit_sphere_grad": True,
         "lut_image_grad": True,
@@ -132,15 +133,17 @@ def lut_distance(pred: Tensor, gt: Tensor, kind: LutLoss = "l1") -> Tensor:
     raise ValueError(f"lut_distance: kind must be 'l1' or 'mse', got {kind!r}")
 
 
-def unit_sphere_loss(lut: Tensor, kind: UnitSphere = "norm") -> Tensor:
-    r"""Unit-sphere constraint on a LUT ``B×3×H×W``: mean ``|‖v‖ − 1|`` (``"norm"``, paper Eq. 14) or mean
-    ``|‖v‖² − 1|`` (``"squared_norm"``, released)."""
+def unit_sphere_loss(lut: Tensor, kind: UnitSphere = "norm_l2") -> Tensor:
+    r"""Unit-sphere constraint on a LUT ``B×3×H×W``: mean ``(‖v‖ − 1)²`` (``"norm_l2"``, paper Eq. 14's L2),
+    mean ``|‖v‖ − 1|`` (``"norm"``) or mean ``|‖v‖² − 1|`` (``"squared_norm"``, released)."""
     sq = (lut * lut).sum(dim=1)  # B×H×W
+    if kind == "norm_l2":
+        return (torch.sqrt(sq + 1e-12) - 1).square().mean()
     if kind == "norm":
         return (torch.sqrt(sq + 1e-12) - 1).abs().mean()
     if kind == "squared_norm":
         return (sq - 1).abs().mean()
-    raise ValueError(f"unit_sphere_loss: kind must be 'norm' or 'squared_norm', got {kind!r}")
+    raise ValueError(f"unit_sphere_loss: kind must be 'norm_l2', 'norm' or 'squared_norm', got {kind!r}")
 
 
 def _grad(enabled: bool) -> contextlib.AbstractContextManager:
@@ -187,7 +190,7 @@ class UprightLoss(nn.Module):
         angle_image_weight: weight of the angle-corrected image L1 inside the angle group.
         lut_loss: ``"l1"`` (paper) or ``"mse"`` (released).
         lut_weight, lut_image_weight, unit_weight: weights inside the LUT group (released: 1, 2, 1).
-        unit_sphere: ``"norm"`` (paper) or ``"squared_norm"`` (released).
+        unit_sphere: ``"norm_l2"`` (paper), ``"norm"`` (L1 on the norm) or ``"squared_norm"`` (released).
         unit_sphere_grad, lut_image_grad, lpips_grad, psnr_grad: whether these terms backpropagate.
         lpips_path, lpips_vgg_path, lpips_lin_path: local LPIPS weights (see :mod:`upright.metrics.lpips`);
             without them the LPIPS term is left out with one warning.
@@ -212,7 +215,7 @@ class UprightLoss(nn.Module):
         lut_loss: LutLoss = "l1",
         lut_weight: float = 1.0,
         lut_image_weight: float = 1.0,
-        unit_sphere: UnitSphere = "norm",
+        unit_sphere: UnitSphere = "norm_l2",
         unit_weight: float = 1.0,
         unit_sphere_grad: bool = True,
         lut_image_grad: bool = True,
@@ -228,7 +231,7 @@ class UprightLoss(nn.Module):
         choices = {
             "angle_loss": (angle_loss, ("smooth_l1", "chord")),
             "lut_loss": (lut_loss, ("l1", "mse")),
-            "unit_sphere": (unit_sphere, ("norm", "squared_norm")),
+            "unit_sphere": (unit_sphere, ("norm_l2", "norm", "squared_norm")),
         }
         for key, (value, allowed) in choices.items():
             if value not in allowed:

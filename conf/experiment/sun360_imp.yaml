@@ -9,7 +9,7 @@ defaults:
   - override /branches: full
   - override /task: joint
   - override /tilts: r90
-  - override /loss: paper
+  - override /loss: official   # the released code's choice; loss=paper for the paper's Eqs. 12-16
   - override /trainer: gpu
 data:
   height: 256

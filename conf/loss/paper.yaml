@@ -1,5 +1,5 @@
 # @package model.loss
-# Loss as written in the paper (Eqs. 12-16): L1 LUT, |‖v‖-1| unit-sphere term, alpha=beta=1, gamma=10,
+# Loss as written in the paper (Eqs. 12-16): L1 LUT, (‖v‖-1)² unit-sphere term (Eq. 14's L2), alpha=beta=1, gamma=10,
 # lambda=1, tau=10, LUT-image L1 once, every term differentiable (PSNR too).
 # LPIPS needs local weights (see upright/metrics/lpips.py for the key layout); null = term skipped, one warning.
 alpha: 1.0
@@ -13,7 +13,7 @@ angle_image_weight: 1.0    # L1(correct(tilted, predicted angles), upright), Eq.
 lut_loss: l1               # l1 | mse
 lut_weight: 1.0
 lut_image_weight: 1.0      # L1(sample(tilted, predicted LUT), upright), Eq. 13
-unit_sphere: norm          # norm: |‖v‖-1| | squared_norm: |‖v‖²-1|
+unit_sphere: norm_l2       # norm_l2: (‖v‖-1)² | norm: |‖v‖-1| | squared_norm: |‖v‖²-1|
 unit_weight: 1.0
 unit_sphere_grad: true
 lut_image_grad: true

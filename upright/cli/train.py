@@ -114,6 +114,35 @@ def print_metrics(metrics: Mapping[str, float], prefix: str = "test") -> None:
         print(f"| {key.ljust(width)} | {value:.4g} |")
 
 
+EVALUATION_SWEEPS = ("robustness",)
+
+
+def check_sweep(hydra_cfg: Any) -> None:
+    """Refuse multirun jobs that would silently run the wrong configuration.
+
+    An ``ablation`` file is one paper table: its ``hydra.sweeper.params`` grid is what selects the rows. When
+    ``ablation`` itself is swept (``-m ablation=table6,table7``) Hydra launches one job per table with none of
+    the rows set, so every job would train the default row; such a job is refused (one table per multirun).
+    Evaluation sweeps (``ablation=robustness``) corrupt a trained checkpoint's inputs and belong to eval.py.
+    """
+    choice = (hydra_cfg.runtime.choices or {}).get("ablation")
+    if choice in EVALUATION_SWEEPS:
+        raise ValueError(
+            f"ablation={choice} is an evaluation sweep of one trained checkpoint: run "
+            f"`python eval.py -m ablation={choice} ckpt_path=PATH`, not train.py"
+        )
+    params = dict((hydra_cfg.sweeper.get("params") or {}) if hydra_cfg.get("sweeper") else {})
+    if not params or choice is None:
+        return
+    given = {o.split("=", 1)[0].lstrip("+~") for o in hydra_cfg.overrides.task}
+    missing = sorted(k for k in params if k not in given)
+    if missing:
+        raise ValueError(
+            f"ablation={choice}: this job does not set the table's rows ({', '.join(missing)}); sweep one table per "
+            f"multirun (`python train.py -m ablation={choice}`), never several tables at once (ablation=a,b)"
+        )
+
+
 def run(cfg: DictConfig) -> dict[str, float]:
     """Train (and test) one configuration; returns the metrics also written to ``metrics.json``."""
     import lightning as L
