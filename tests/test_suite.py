@@ -163,6 +163,13 @@ def test_eval_scores_a_checkpoint_with_corruptions(trained_run, tmp_path):
     assert set(clean) == set(noisy) and "test/up/median" in clean
     assert clean["test/image/psnr"] != noisy["test/image/psnr"]
     assert json.loads((tmp_path / "noisy" / "metrics.json").read_text())["test/up/median"] == noisy["test/up/median"]
+    # LPIPS for a checkpoint trained without it: eval.py sets the metric weights.
+    from test_metrics import random_lpips_state
+
+    torch.save(random_lpips_state(), tmp_path / "lpips.pth")
+    lpips_path = tmp_path / "lpips.pth"
+    scored = evaluate(into(compose_cfg("eval", overrides=[*base, f"metrics.lpips_path={lpips_path}"]), tmp_path / "lp"))
+    assert "test/image/lpips" in scored and "test/image/lpips" not in clean
     with pytest.raises(FileNotFoundError, match="missing.ckpt"):
         evaluate(into(compose_cfg("eval", overrides=[*base[:-1], "ckpt_path=missing.ckpt"]), tmp_path / "x"))
 

@@ -13,14 +13,25 @@ from upright.lit import plain
 log = logging.getLogger(__name__)
 
 
-def load_system(ckpt_path: str | Path, map_location: str = "cpu"):
-    """The :class:`~upright.lit.UprightSystem` of a checkpoint; raises FileNotFoundError naming a missing file."""
+def load_system(ckpt_path: str | Path, map_location: str = "cpu", metrics: dict | None = None):
+    """The :class:`~upright.lit.UprightSystem` of a checkpoint; raises FileNotFoundError naming a missing file.
+
+    ``metrics`` overrides the checkpoint's metric options (e.g. ``fid_weights``, ``lpips_path``: FID and LPIPS
+    can be scored for a checkpoint trained without them).
+    """
+    import torch
+
     from upright.lit import UprightSystem
 
     path = Path(ckpt_path).expanduser()
     if not path.is_file():
         raise FileNotFoundError(f"ckpt_path={ckpt_path}: no such checkpoint file")
-    return UprightSystem.load_from_checkpoint(str(path), map_location=map_location, weights_only=True)
+    overrides = {k: v for k, v in (metrics or {}).items() if v is not None}
+    kwargs = {}
+    if overrides:
+        saved = torch.load(path, map_location="cpu", weights_only=True).get("hyper_parameters", {})
+        kwargs["metrics"] = {**dict(saved.get("metrics") or {}), **overrides}
+    return UprightSystem.load_from_checkpoint(str(path), map_location=map_location, weights_only=True, **kwargs)
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
@@ -38,7 +49,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
     L.seed_everything(cfg.seed, workers=True)
     output_dir = prepare_run_dir(cfg)
     if method_cfg is None:
-        model = load_system(cfg.ckpt_path)
+        model = load_system(cfg.ckpt_path, metrics=plain(cfg.get("metrics") or {}))
         expected = model.hparams.network.get("img_height")
         if expected is not None and cfg.data.height != expected:
             raise ValueError(
