@@ -148,12 +148,16 @@ def test_hybrid_orients_by_the_prior_near_90_degrees(gt: tuple[float, float]) ->
     np.testing.assert_allclose(hybrid.up, up_vector(hybrid.pitch, hybrid.roll).double().numpy(), atol=1e-6)
 
 
-def test_a_sure_prior_narrows_the_radius() -> None:
-    # A prior 30° off with σ = 1° (radius 10°): the true vertical lies outside and must not be taken.
+def test_a_strong_manhattan_frame_corrects_a_wrong_but_sure_prior() -> None:
+    # A prior 30° off that claims σ = 1° (radius 10°): a complete Manhattan frame still answers, since its other
+    # axes lie 90° away; without that frame the radius would hold.
     gt = (10.0, -5.0)
     prior = _prior(gt, 30.0, seed=2)
     hybrid = refine_with_prior(_tilted(4, "indoor", *gt), *prior, prior_sigma_deg=1.0)
-    assert _angle(hybrid.up, up_vector(*prior).double().numpy()) <= 10.0 + 1e-6
+    assert not hybrid.fallback and _angle(hybrid.up, up_vector(*gt).double().numpy()) < 1.0
+    beyond = _prior(gt, 50.0, seed=2)  # beyond max_radius_deg: never
+    far = refine_with_prior(_tilted(4, "indoor", *gt), *beyond, prior_sigma_deg=1.0)
+    assert _angle(far.up, up_vector(*beyond).double().numpy()) <= 45.0 + 1e-6
 
 
 def test_hybrid_falls_back_to_the_prior_without_evidence() -> None:

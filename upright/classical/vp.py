@@ -426,7 +426,8 @@ def refine_with_prior(
     ``(strength + frame) × exp(−θ²/2s²)`` wins (θ its angle to the prior, s = 1.5·max(σ, 5°), ``frame`` the
     strength of the pair of orthogonal candidates orthogonal to it, or half that of a single one: a vertical
     has two horizontal Manhattan axes, a stray direction of a few clutter lines at most one), polished by the
-    frame's cross product. Only when no candidate qualifies is the prior returned,
+    frame's cross product. An axis of a strong, complete Manhattan frame may answer anywhere within
+    ``max_radius_deg`` (its other axes are 90° away), so that a network that is wrong but sure is corrected. Only when no candidate qualifies is the prior returned,
     with ``fallback=True``, ``source="prior"`` and confidence 0.
 
     Args:
@@ -585,11 +586,16 @@ def choose_with_prior(
     for c, strength in zip(candidates, strengths, strict=True):
         v = c.v if float(c.v @ u0) >= 0 else -c.v  # orient by the prior
         theta = math.degrees(math.acos(min(1.0, float(v @ u0))))
-        if theta > radius or strength <= 0.0:
+        if theta > max_radius_deg or strength <= 0.0:
             continue
         # A true vertical is orthogonal to two orthogonal horizontal Manhattan axes; a stray direction of a few
         # clutter lines is at most orthogonal to one.
         frame, pair = _frame_support(c.v, candidates, strengths, sin_orthogonal)
+        # An axis of a strong, complete Manhattan frame may answer up to max_radius_deg from a (wrongly) sure
+        # prior: its other axes lie 90° away, so within 45° of the prior it can only be the vertical.
+        strong_frame = strength >= 0.5 and pair is not None and frame >= 0.5
+        if theta > radius and not strong_frame:
+            continue
         score = (strength + frame) * math.exp(-0.5 * (theta / spread_deg) ** 2)
         if score > best_score:
             if pair is not None and frame >= 0.5:  # polish with the frame: v ⟂ both horizontal axes
