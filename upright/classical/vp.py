@@ -427,8 +427,9 @@ def refine_with_prior(
     strength of the pair of orthogonal candidates orthogonal to it, or half that of a single one: a vertical
     has two horizontal Manhattan axes, a stray direction of a few clutter lines at most one), polished by the
     frame's cross product. An axis of a strong, complete Manhattan frame may answer anywhere within
-    ``max_radius_deg`` (its other axes are 90° away), so that a network that is wrong but sure is corrected. Only when no candidate qualifies is the prior returned,
-    with ``fallback=True``, ``source="prior"`` and confidence 0.
+    ``max_radius_deg`` (its other axes are 90° away), so that a network that is wrong but sure is corrected.
+    Only when no candidate qualifies is the prior returned, with ``fallback=True``, ``source="prior"`` and
+    confidence 0.
 
     Args:
         erp: the tilted panorama (see :func:`estimate_up`).
