@@ -213,3 +213,17 @@ def test_calibration_curve_is_monotone_and_round_trips(tmp_path) -> None:
 def test_vp_config_overrides_reach_the_hybrid() -> None:
     method = HybridMethod(NetworkMethod(network=SpotNet(64)), vp={"inlier_deg": 2.0})
     assert method.config == VPConfig(inlier_deg=2.0)
+
+
+@pytest.mark.parametrize("index", [0, 1, 2])
+def test_skyline_recovers_the_tilt_of_an_open_landscape(index: int) -> None:
+    from upright.classical.skyline import skyline_up
+
+    gt = (12.0, -9.0)
+    scene = torch.from_numpy(render(index, height=256, kind="sparse")).permute(2, 0, 1)[None].float() / 255.0
+    image = (tilt(scene, *gt)[0].permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    truth = up_vector(*gt).double().numpy()
+    result = skyline_up(image, _offset(truth, 8.0, seed=index))
+    assert result is not None and _angle(result.up, truth) < 0.5 and result.rms_deg <= 0.6
+    flat = skyline_up(np.full((256, 512, 3), 90, np.uint8), truth)
+    assert flat is None  # no boundary: declines

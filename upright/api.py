@@ -440,4 +440,9 @@ def _hybrid(prior: Any, config: Mapping[str, Any]) -> Any:
     """A hybrid method around an already built network method (``config``: hybrid.yaml without its prior)."""
     from upright.methods import HybridMethod
 
-    return HybridMethod(prior, vp=config.get("vp"), max_radius_deg=float(config.get("max_radius_deg", 45.0)))
+    return HybridMethod(
+        prior,
+        vp=config.get("vp"),
+        max_radius_deg=float(config.get("max_radius_deg", 45.0)),
+        skyline=config.get("skyline"),
+    )

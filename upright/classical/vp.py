@@ -347,7 +347,9 @@ def _segments(erp: np.ndarray | Tensor, config: VPConfig) -> tuple[np.ndarray, S
 
 
 def _confidence(candidate: _Candidate, margin: float, config: VPConfig) -> float:
-    """support term × conditioning term × margin term, each in [0, 1]."""
+    """support term × conditioning term × margin term, each in [0, 1] (a skyline: its own strength)."""
+    if candidate.source == "skyline":
+        return float(candidate.quality)
     support = min(1.0, candidate.support / config.support_ref)
     if candidate.source == "horizon":
         quality = min(1.0, candidate.quality)
@@ -547,6 +549,8 @@ def _qualifies(c: _Candidate, config: VPConfig) -> bool:
         return False
     if c.source == "horizon":
         return c.quality >= config.prior_min_horizon_coverage
+    if c.source == "skyline":
+        return c.quality >= 0.3
     return c.quality >= config.prior_min_spread
 
 
@@ -574,14 +578,16 @@ def choose_with_prior(
     prior_sigma_deg: float,
     max_radius_deg: float,
     config: VPConfig,
+    extra: list[_Candidate] | None = None,
 ) -> VPResult:
-    """The hybrid choice of :func:`refine_with_prior` on already extracted segments (u0: unit prior up)."""
+    """The hybrid choice of :func:`refine_with_prior` on already extracted segments (u0: unit prior up);
+    ``extra``: further candidates (e.g. the sky/ground boundary of :mod:`upright.classical.skyline`)."""
     u0 = _unit(np.asarray(u0, dtype=np.float64))
     sigma = max(float(prior_sigma_deg), 0.5)
     radius = float(np.clip(3.0 * sigma, 10.0, max_radius_deg))
     spread_deg = 1.5 * max(sigma, 5.0)
     best, best_score = None, 0.0
-    candidates = line_candidates(segs, config, prior=u0, radius_deg=radius)
+    candidates = line_candidates(segs, config, prior=u0, radius_deg=radius) + list(extra or [])
     strengths = [_confidence(c, 1.0, config) if _qualifies(c, config) else 0.0 for c in candidates]
     sin_orthogonal = math.sin(math.radians(3.0))
     for c, strength in zip(candidates, strengths, strict=True):

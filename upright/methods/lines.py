@@ -7,7 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from upright.classical.vp import VPConfig, _estimate_from_segments, _segments, choose_with_prior
+from upright.classical.skyline import SkylineConfig, skyline_up
+from upright.classical.vp import VPConfig, _Candidate, _estimate_from_segments, _segments, choose_with_prior
 from upright.methods.base import Estimate, Method
 from upright.methods.calibration import Calibration
 
@@ -66,6 +67,8 @@ class HybridMethod(Method):
         prior: the method giving the prior (a :class:`~upright.methods.network.NetworkMethod`).
         vp: :class:`upright.classical.VPConfig` or its fields.
         max_radius_deg: the largest acceptance radius, degrees.
+        skyline: :class:`upright.classical.skyline.SkylineConfig` fields of the sky/ground boundary candidate
+            (open landscapes); ``None`` leaves that candidate out.
         calibration: confidence curves of the line answers (default: the prior's calibration).
     """
 
@@ -76,9 +79,11 @@ class HybridMethod(Method):
         prior: Method,
         vp: VPConfig | Mapping[str, Any] | None = None,
         max_radius_deg: float = 45.0,
+        skyline: SkylineConfig | Mapping[str, Any] | None = SkylineConfig(),  # noqa: B008 - frozen
         calibration: Calibration | None = None,
     ) -> None:
         self.prior = prior
+        self.skyline = skyline if isinstance(skyline, SkylineConfig | None) else SkylineConfig(**dict(skyline))
         self.network = getattr(prior, "network", None)
         self.config = _config(vp)
         self.max_radius_deg = float(max_radius_deg)
@@ -97,7 +102,12 @@ class HybridMethod(Method):
                 continue
             sigma = prior.sigma_deg if np.isfinite(prior.sigma_deg) else 10.0
             small, segs = _segments(image, self.config)
-            result = choose_with_prior(segs, small, prior.up, sigma, self.max_radius_deg, self.config)
+            extra = []
+            if self.skyline is not None:
+                sky = skyline_up(image, prior.up, self.skyline)
+                if sky is not None:
+                    extra.append(_Candidate(sky.up, "skyline", sky.strength, sky.points, sky.strength))
+            result = choose_with_prior(segs, small, prior.up, sigma, self.max_radius_deg, self.config, extra)
             extra = {**prior.extra, "prior_pitch": prior.pitch, "prior_roll": prior.roll, "prior_sigma_deg": sigma}
             if result.fallback:
                 out.append(

@@ -13,3 +13,4 @@ prior:
   batch_size: 16
 vp: {}
 max_radius_deg: 45.0
+skyline: {}            # sky/ground boundary candidate (upright.classical.skyline.SkylineConfig); null = off
