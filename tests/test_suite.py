@@ -123,6 +123,8 @@ def test_run_writes_a_reproducible_run_directory(trained_run):
         assert key in saved, key
     assert saved["test/up/median"] == pytest.approx(metrics["test/up/median"])
     assert (run_dir / "checkpoints" / "last.ckpt").is_file() and (run_dir / "checkpoints" / "best.ckpt").is_file()
+    # last.ckpt holds the weights training ended with (debug=limit: 2 epochs of 3 steps), not a best-time copy
+    assert torch.load(run_dir / "checkpoints" / "last.ckpt", weights_only=True)["global_step"] == 6
     assert (run_dir / "tilts_val.csv").is_file() and (run_dir / "tilts_test.csv").is_file()
     assert OmegaConf.load(run_dir / "config.yaml").seed == 100
     assert json.loads((run_dir / "run.json").read_text())["git_revision"]

@@ -143,6 +143,18 @@ def check_sweep(hydra_cfg: Any) -> None:
         )
 
 
+def save_final_weights(trainer: Any) -> None:
+    """Write ``last.ckpt`` with the weights training ended with.
+
+    Lightning's ``save_last`` copies a checkpoint only when a top-k one is saved, so after the best validation
+    ``last.ckpt`` would hold the best weights, not the last (and a step budget that ends between validations
+    would be lost).
+    """
+    callback = trainer.checkpoint_callback
+    if callback is not None and getattr(callback, "save_last", False) and callback.dirpath:
+        trainer.save_checkpoint(str(Path(callback.dirpath) / "last.ckpt"))
+
+
 def run(cfg: DictConfig) -> dict[str, float]:
     """Train (and test) one configuration; returns the metrics also written to ``metrics.json``."""
     import lightning as L
@@ -159,6 +171,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
     with recorded(output_dir, loggers, metrics):
         if cfg.get("train", True):
             trainer.fit(model, datamodule=data, ckpt_path=cfg.get("ckpt_path"))
+            save_final_weights(trainer)
             metrics.update(numeric_metrics(trainer.callback_metrics))
         if cfg.get("test", True):
             best = getattr(trainer.checkpoint_callback, "best_model_path", "") if cfg.get("train", True) else ""
