@@ -1,0 +1,82 @@
+"""The weights shipped in the package: load safely, recover known tilts, serve as the default, calibrated."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+import torch
+
+from upright import Corrector
+from upright.geometry import tilt, up_vector
+from upright.methods import Calibration, NetworkMethod
+from upright.synthetic import render
+from upright.weights import shipped_calibration, shipped_weights
+
+
+@functools.lru_cache(maxsize=1)
+def _samples(n: int = 24, height: int = 128) -> tuple[list[np.ndarray], np.ndarray]:
+    """Held-out synthetic scenes (seed 7, never trained on: training used seed 0) with known ±30° tilts."""
+    rng = np.random.default_rng(3)
+    images, ups = [], []
+    for k in range(n):
+        upright = torch.from_numpy(render(k, seed=7, height=height)).permute(2, 0, 1)[None].float() / 255.0
+        pitch, roll = (float(v) for v in rng.uniform(-30.0, 30.0, 2))
+        tilted = tilt(upright, pitch, roll)[0].clamp(0, 1).mul(255).round().to(torch.uint8)
+        images.append(tilted.permute(1, 2, 0).numpy().copy())
+        ups.append(up_vector(pitch, roll).double().numpy())
+    return images, np.stack(ups)
+
+
+def _errors(estimates, ups: np.ndarray) -> np.ndarray:
+    return np.degrees(np.arccos(np.clip(np.einsum("bi,bi->b", np.stack([e.up for e in estimates]), ups), -1, 1)))
+
+
+def test_shipped_weights_are_small_plain_data_and_recover_known_tilts() -> None:
+    path = shipped_weights()
+    assert path.stat().st_size <= 25 * 2**20
+    data = torch.load(path, map_location="cpu", weights_only=True)  # no pickled code
+    assert set(data) == {"state_dict", "hyper_parameters"}
+    assert all(isinstance(v, torch.Tensor) for v in data["state_dict"].values())
+    images, ups = _samples()
+    errors = _errors(NetworkMethod(ensemble=1, refine_steps=0).estimate(images), ups)
+    assert np.median(errors) < 5.0, errors
+    assert (errors < 10.0).mean() >= 0.8, errors
+
+
+def test_the_default_corrector_needs_no_checkpoint() -> None:
+    corrector = Corrector()
+    assert corrector.method.name == "hybrid" and corrector.source == str(shipped_weights())
+    images, ups = _samples()
+    result = corrector.predict(images[0])
+    assert result.image.shape == images[0].shape and 0.0 <= result.confidence <= 1.0
+    assert result.extra["source"] in ("manhattan", "horizon", "prior")
+    assert np.degrees(np.arccos(np.clip(result.up @ ups[0], -1, 1))) < 5.0
+
+
+def test_shipped_calibration_loads_and_is_monotone() -> None:
+    calibration = Calibration.load(shipped_calibration())
+    assert {"network", "manhattan"} <= set(calibration.curves)
+    for curve in calibration.curves.values():
+        assert np.all(np.diff(curve.scores) >= 0) and np.all(np.diff(curve.probability) >= -1e-12)
+
+
+def test_confidence_is_monotone_with_error_on_a_synthetic_set() -> None:
+    images, ups = _samples()
+    estimates = NetworkMethod(ensemble=8, refine_steps=0).estimate(images)
+    errors = _errors(estimates, ups)
+    confidence = np.array([e.confidence for e in estimates])
+    order = np.argsort(-confidence)
+    thirds = np.array_split(errors[order], 3)  # surest third first
+    medians = [float(np.median(t)) for t in thirds]
+    assert medians[0] <= medians[1] <= medians[2] or medians[0] < medians[2] / 2, (medians, confidence[order])
+    assert np.corrcoef(confidence, errors)[0, 1] < 0
+
+
+@pytest.mark.parametrize("ensemble,refine", [(8, 0), (1, 1)])
+def test_inference_switches_do_not_hurt_on_synthetic_scenes(ensemble: int, refine: int) -> None:
+    images, ups = _samples()
+    plain = np.median(_errors(NetworkMethod(ensemble=1, refine_steps=0).estimate(images), ups))
+    switched = np.median(_errors(NetworkMethod(ensemble=ensemble, refine_steps=refine).estimate(images), ups))
+    assert switched <= plain * 1.1 + 0.1, (plain, switched)
