@@ -12,7 +12,16 @@ from torch import nn
 
 from upright.classical import VPConfig, estimate_up, refine_with_prior
 from upright.geometry import erp_directions, tilt, up_vector, up_vector_to_angles
-from upright.methods import Calibration, HybridMethod, LineMethod, NetworkMethod, build_method, method_config
+from upright.methods import (
+    Calibration,
+    Estimate,
+    HybridMethod,
+    LineMethod,
+    Method,
+    NetworkMethod,
+    build_method,
+    method_config,
+)
 from upright.methods.calibration import fit_curve, isotonic
 from upright.methods.network import _apply_copy, copy_rotations, robust_mean
 from upright.synthetic import render
@@ -227,3 +236,29 @@ def test_skyline_recovers_the_tilt_of_an_open_landscape(index: int) -> None:
     assert result is not None and _angle(result.up, truth) < 0.5 and result.rms_deg <= 0.6
     flat = skyline_up(np.full((256, 512, 3), 90, np.uint8), truth)
     assert flat is None  # no boundary: declines
+
+
+class FixedPrior(Method):
+    """A prior method that answers one up vector with a given confidence and σ."""
+
+    def __init__(self, up: np.ndarray, confidence: float, sigma: float) -> None:
+        self.up, self.confidence_value, self.sigma = up, confidence, sigma
+
+    def estimate(self, images):
+        return [
+            Estimate.from_up(self.up, confidence=self.confidence_value, sigma_deg=self.sigma, source="network")
+            for _ in images
+        ]
+
+
+def test_an_unsure_prior_yields_to_a_sure_nearly_upright_line_answer() -> None:
+    gt = (15.0, -10.0)
+    image = (_tilted(0, "indoor", *gt).permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    truth = up_vector(*gt).double().numpy()
+    wrong = _offset(truth, 50.0, seed=4)  # beyond every radius: only the zenith rule can fix it
+    (unsure,) = HybridMethod(FixedPrior(wrong, confidence=0.2, sigma=5.0)).estimate([image])
+    assert _angle(unsure.up, truth) < 1.0 and unsure.source == "manhattan"
+    (sure,) = HybridMethod(FixedPrior(wrong, confidence=0.9, sigma=5.0)).estimate([image])
+    assert _angle(sure.up, wrong) < 1e-6 and sure.source == "prior"  # a sure prior is not overruled
+    (off,) = HybridMethod(FixedPrior(wrong, 0.2, 5.0), zenith_rule_deg=None).estimate([image])
+    assert off.source == "prior"

@@ -264,6 +264,15 @@ def test_limited_run_resumes_and_logs_to_wandb_offline(tmp_path):
 
 
 @pytest.mark.slow
+def test_a_step_budget_ending_between_validations_keeps_the_final_weights(tmp_path):
+    from upright.cli.train import run
+
+    cfg = into(compose_cfg(overrides=["debug=limit", "trainer.max_steps=4", "test=false"]), tmp_path)
+    run(cfg)  # validations after steps 3 (and 6): the budget ends at step 4, in the second epoch
+    assert torch.load(tmp_path / "checkpoints" / "last.ckpt", weights_only=True)["global_step"] == 4
+
+
+@pytest.mark.slow
 def test_eval_training_free_and_hybrid_methods_on_the_same_tilts(trained_run, tmp_path):
     from upright.cli.evaluate import run as evaluate
 

@@ -445,4 +445,5 @@ def _hybrid(prior: Any, config: Mapping[str, Any]) -> Any:
         vp=config.get("vp"),
         max_radius_deg=float(config.get("max_radius_deg", 45.0)),
         skyline=config.get("skyline"),
+        zenith_rule_deg=config.get("zenith_rule_deg"),
     )

@@ -144,15 +144,12 @@ def check_sweep(hydra_cfg: Any) -> None:
 
 
 def save_final_weights(trainer: Any) -> None:
-    """Write ``last.ckpt`` with the weights training ended with.
-
-    Lightning's ``save_last`` copies a checkpoint only when a top-k one is saved, so after the best validation
-    ``last.ckpt`` would hold the best weights, not the last (and a step budget that ends between validations
-    would be lost).
-    """
-    callback = trainer.checkpoint_callback
-    if callback is not None and getattr(callback, "save_last", False) and callback.dirpath:
-        trainer.save_checkpoint(str(Path(callback.dirpath) / "last.ckpt"))
+    """Write ``last.ckpt`` with the weights training ended with, when the ``last`` checkpoint callback (saved
+    at every validation) does not already hold them (a step or time budget ending between validations)."""
+    for callback in trainer.checkpoint_callbacks:
+        if callback.monitor is None and callback.dirpath and callback.filename == "last":
+            if getattr(callback, "_last_global_step_saved", None) != trainer.global_step:
+                trainer.save_checkpoint(str(Path(callback.dirpath) / "last.ckpt"))
 
 
 def run(cfg: DictConfig) -> dict[str, float]:

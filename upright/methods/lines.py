@@ -69,6 +69,9 @@ class HybridMethod(Method):
         max_radius_deg: the largest acceptance radius, degrees.
         skyline: :class:`upright.classical.skyline.SkylineConfig` fields of the sky/ground boundary candidate
             (open landscapes); ``None`` leaves that candidate out.
+        zenith_rule_deg: when the prior is unsure (confidence < 0.5) and the line method alone answers surely
+            (confidence ≥ 0.5) with a vertical within this angle of the camera's zenith, its answer is taken
+            (:meth:`_zenith_rule`); ``None`` turns that off.
         calibration: confidence curves of the line answers (default: the prior's calibration).
     """
 
@@ -80,9 +83,11 @@ class HybridMethod(Method):
         vp: VPConfig | Mapping[str, Any] | None = None,
         max_radius_deg: float = 45.0,
         skyline: SkylineConfig | Mapping[str, Any] | None = SkylineConfig(),  # noqa: B008 - frozen
+        zenith_rule_deg: float | None = 30.0,
         calibration: Calibration | None = None,
     ) -> None:
         self.prior = prior
+        self.zenith_rule_deg = zenith_rule_deg
         self.skyline = skyline if isinstance(skyline, SkylineConfig | None) else SkylineConfig(**dict(skyline))
         self.network = getattr(prior, "network", None)
         self.config = _config(vp)
@@ -92,6 +97,21 @@ class HybridMethod(Method):
     def to(self, device: Any) -> HybridMethod:
         self.prior.to(device)
         return self
+
+    def _zenith_rule(self, small: np.ndarray, segs: Any, prior: Estimate, result: Any) -> Any:
+        """The line method's own answer (no prior) when it is sure, nearly upright and the prior is unsure.
+
+        Within 45° of total tilt the line method's choice of the axis nearest the camera's zenith is exact,
+        whatever the prior says; a network that is wrong and unsure (confidence < 0.5) must not override it.
+        """
+        if self.zenith_rule_deg is None or prior.confidence >= 0.5:
+            return None
+        alone = _estimate_from_segments(small, segs, self.config)
+        if alone is None or alone.confidence < 0.5 or alone.up[2] < np.cos(np.radians(self.zenith_rule_deg)):
+            return None
+        if not result.fallback and float(np.degrees(np.arccos(np.clip(result.up @ alone.up, -1.0, 1.0)))) < 3.0:
+            return None
+        return alone
 
     def estimate(self, images: Sequence[np.ndarray]) -> list[Estimate]:
         priors = self.prior.estimate(images)
@@ -108,6 +128,9 @@ class HybridMethod(Method):
                 if sky is not None:
                     extra.append(_Candidate(sky.up, "skyline", sky.strength, sky.points, sky.strength))
             result = choose_with_prior(segs, small, prior.up, sigma, self.max_radius_deg, self.config, extra)
+            alone = self._zenith_rule(small, segs, prior, result)
+            if alone is not None:
+                result = alone
             extra = {**prior.extra, "prior_pitch": prior.pitch, "prior_roll": prior.roll, "prior_sigma_deg": sigma}
             if result.fallback:
                 out.append(
