@@ -190,6 +190,16 @@ def test_multirun_table6_fast_dev_run(tmp_path):
         assert json.loads((job / "metrics.json").read_text())
 
 
+def test_a_misspelt_monitor_fails_before_training(tmp_path):
+    from upright.cli.train import check_monitor, run
+
+    with pytest.raises(ValueError, match=r"monitor='val/up/medain'.*did you mean val/up/median"):
+        run(into(compose_cfg(overrides=["debug=fdr", "monitor=val/up/medain"]), tmp_path))
+    assert not (tmp_path / "config.yaml").exists()  # refused before anything ran
+    for task in ("angle", "joint", "lut"):
+        check_monitor(compose_cfg(overrides=[f"task={task}"]).monitor)  # every task's own monitor is valid
+
+
 def test_train_refuses_sweeps_that_would_run_the_wrong_jobs():
     from upright.cli.train import check_sweep
 

@@ -143,6 +143,36 @@ def check_sweep(hydra_cfg: Any) -> None:
         )
 
 
+LOSS_TERMS = (
+    "angle_chord", "angle_reg", "angle_image", "angle", "lut_dist", "lut_unit", "lut_image", "lut", "lpips", "psnr",
+    "perceptual", "total",
+)  # fmt: skip
+
+
+def validation_keys() -> list[str]:
+    """Every key a validation epoch can log (what ``monitor`` may name)."""
+    from upright.metrics import angle_metric_keys
+
+    image = [f"val/image/{name}" for name in ("nrmse", "nmae", "psnr", "ssim")]
+    return [*angle_metric_keys("val"), *image, "val/loss", *(f"val/loss/{t}" for t in LOSS_TERMS)]
+
+
+def check_monitor(monitor: str | None) -> None:
+    """Refuse a ``monitor`` no validation logs (a typo would otherwise fail only after the first validation)."""
+    if monitor is None:
+        return
+    valid = validation_keys()
+    if monitor not in valid:
+        import difflib
+
+        close = difflib.get_close_matches(monitor, valid, n=3)
+        hint = f"did you mean {', '.join(close)}? " if close else ""
+        raise ValueError(
+            f"monitor={monitor!r} is not a validation metric; {hint}valid keys: {', '.join(valid[:12])}, … "
+            f"({len(valid)} in all: val/angle|up[@±30|60|90]/acc@K|mean|median|rmse|p95, val/image/…, val/loss/…)"
+        )
+
+
 def save_final_weights(trainer: Any) -> None:
     """Write ``last.ckpt`` with the weights training ended with, when the ``last`` checkpoint callback (saved
     at every validation) does not already hold them (a step or time budget ending between validations)."""
@@ -157,6 +187,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
     import lightning as L
     from hydra.utils import instantiate
 
+    check_monitor(cfg.get("monitor"))
     L.seed_everything(cfg.seed, workers=True)
     output_dir = prepare_run_dir(cfg)
     data = instantiate(cfg.data, manifest_dir=str(output_dir))
