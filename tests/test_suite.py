@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 import subprocess
 import sys
@@ -271,6 +272,23 @@ def test_limited_run_resumes_and_logs_to_wandb_offline(tmp_path):
     with (tmp_path / "second" / "csv" / "metrics.csv").open() as handle:
         steps = [int(row["step"]) for row in csv.DictReader(handle)]
     assert min(steps) == 6, "the resumed run starts at step 6: it trains only the third epoch"
+
+
+@pytest.mark.slow
+def test_two_process_cpu_ddp_run_gives_the_keys_and_samples_of_one_process(tmp_path):
+    """One subprocess (2 DDP ranks on CPU) against the same job in one process."""
+    common = ["debug=limit", "print_metrics=false", "logger=csv"]
+    command = [sys.executable, str(ROOT / "train.py"), *common, "trainer=ddp", "trainer.accelerator=cpu",
+               "trainer.devices=2", f"hydra.run.dir={tmp_path / 'ddp'}"]  # fmt: skip
+    result = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr[-3000:]
+    from upright.cli.train import run
+
+    single = run(into(compose_cfg(overrides=common), tmp_path / "one"))
+    ddp = json.loads((tmp_path / "ddp" / "metrics.json").read_text())
+    assert set(ddp) == {k for k, v in single.items() if math.isfinite(v)}
+    rows = (tmp_path / "ddp" / "predictions_test.csv").read_text().splitlines()
+    assert len(rows) - 1 == 8  # the 8 test samples of both ranks, not one rank's half
 
 
 @pytest.mark.slow

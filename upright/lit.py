@@ -20,7 +20,7 @@ from torch import Tensor
 from upright.geometry import correct, sample_directions
 from upright.losses import UprightLoss
 from upright.metrics import FID, AngleMetrics, ImageMetrics, LPIPSMetric
-from upright.metrics.records import sample_ids, write_predictions
+from upright.metrics.records import gather_samples, sample_ids, write_predictions
 from upright.models import build_network
 
 log = logging.getLogger(__name__)
@@ -161,9 +161,13 @@ class UprightSystem(L.LightningModule):
 
     def on_test_epoch_end(self) -> None:
         metric = self.angle_metrics["test"]
-        if metric.update_count and self.trainer is not None and self.trainer.is_global_zero:
-            path = Path(self.trainer.default_root_dir) / "predictions_test.csv"
-            write_predictions(path, self._test_samples, metric.per_sample())
+        if self.trainer is not None:
+            # Every rank takes part in the gathers; rank 0 writes the samples of all ranks.
+            samples = gather_samples(self._test_samples)
+            with metric.sync_context(should_sync=self.trainer.world_size > 1):
+                per_sample = metric.per_sample()
+            if self.trainer.is_global_zero and len(samples) == len(per_sample["pred"]) and samples:
+                write_predictions(Path(self.trainer.default_root_dir) / "predictions_test.csv", samples, per_sample)
         self._log_metrics("test")
 
     def _log_metrics(self, split: str) -> None:

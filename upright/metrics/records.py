@@ -37,3 +37,15 @@ def sample_ids(batch: Mapping[str, Any]) -> list[tuple[int, str]]:
     indices = batch.get("index", [-1] * n)
     indices = indices.tolist() if isinstance(indices, Tensor) else list(indices)
     return list(zip(indices, batch.get("source", [""] * n), strict=True))
+
+
+def gather_samples(samples: list[tuple[int, str]]) -> list[tuple[int, str]]:
+    """Every rank's (index, source) list, concatenated in rank order (the order torchmetrics gathers states
+    in); the list itself without distributed training."""
+    import torch.distributed as dist
+
+    if not (dist.is_available() and dist.is_initialized()) or dist.get_world_size() == 1:
+        return list(samples)
+    gathered: list[list[tuple[int, str]] | None] = [None] * dist.get_world_size()
+    dist.all_gather_object(gathered, list(samples))
+    return [tuple(s) for part in gathered for s in (part or [])]
