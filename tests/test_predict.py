@@ -280,10 +280,14 @@ def test_checkpoint_of_another_preset_or_variant_fails_naming_both(ckpt, tmp_pat
         Corrector.from_checkpoint(ckpt, variant="cnn_only")
     checkpoint = torch.load(ckpt, weights_only=True)
     # Weights of another architecture under this checkpoint's hyper-parameters.
-    checkpoint["hyper_parameters"]["network"]["variant"] = "cnn_only"
+    checkpoint["hyper_parameters"]["network"]["encoder"] = "cnn"
     bad = tmp_path / "mismatch.ckpt"
     torch.save(checkpoint, bad)
     with pytest.raises(ValueError, match=r"mismatch\.ckpt.*do not fit.*unexpected"):
+        load_checkpoint(bad)
+    checkpoint["hyper_parameters"]["network"]["variant"] = "vit_only"  # contradicts encoder=cnn
+    torch.save(checkpoint, bad)
+    with pytest.raises(ValueError, match=r"mismatch\.ckpt.*inconsistent.*contradicts"):
         load_checkpoint(bad)
     state = torch.load(ckpt, weights_only=True)
     key = next(k for k, v in state["state_dict"].items() if k.startswith("net.") and v.ndim == 2)

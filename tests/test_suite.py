@@ -18,6 +18,7 @@ from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf, open_dict
 
 from upright.config import register_configs
+from upright.models.network import variant_of
 
 ROOT = Path(__file__).resolve().parents[1]
 CONF = ROOT / "conf"
@@ -69,7 +70,8 @@ def test_table6_rows_switch_what_the_table_says():
     }
     for row, (variant, cp, hfm, ca) in expected.items():
         net = compose_cfg(overrides=["ablation=table6", f"branches={row}"]).model.network
-        assert (net.variant.value, net.circular_padding.value, net.hfm, net.channel_attention) == (variant, cp, hfm, ca)
+        derived = variant_of(None, net.encoder.value, net.heads.value)
+        assert (derived, net.circular_padding.value, net.hfm, net.channel_attention) == (variant, cp, hfm, ca)
 
 
 def test_robustness_sweep_is_an_eval_sweep():
@@ -201,6 +203,21 @@ def test_a_misspelt_monitor_fails_before_training(tmp_path):
         check_monitor(compose_cfg(overrides=[f"task={task}"]).monitor)  # every task's own monitor is valid
 
 
+@pytest.mark.parametrize("task", ["joint", "angle", "lut"])
+@pytest.mark.parametrize("branches", ["convnext_cp_hfm_ca", "vit_only", "full"])
+def test_every_branches_and_task_pair_builds_what_it_says(branches, task):
+    from hydra.utils import instantiate
+
+    cfg = compose_cfg(overrides=["model=tiny", "data.height=64", f"branches={branches}", f"task={task}"])
+    net = instantiate(cfg.model).net
+    has_cnn = any(name.startswith(("encoder.cnn", "encoder.cnn_enc")) for name, _ in net.named_parameters())
+    has_vit = any(".vit." in f".{name}" for name, _ in net.named_parameters())
+    wants_vit = branches != "convnext_cp_hfm_ca" and not (branches == "full" and task == "angle")
+    assert has_vit == wants_vit, [name for name, _ in net.named_parameters()][:5]
+    assert has_cnn == (branches != "vit_only")
+    assert ("angle" in net.heads) == (task != "lut") and ("lut" in net.heads) == (task != "angle")
+
+
 def test_train_refuses_sweeps_that_would_run_the_wrong_jobs():
     from upright.cli.train import check_sweep
 
@@ -231,7 +248,8 @@ def test_released_loss_is_the_default_and_the_paper_loss_a_switch(experiment):
 def test_default_job_is_the_cpu_angle_job():
     cfg = compose_cfg()
     net = cfg.model.network
-    assert (net.preset, net.variant.value, net.angle_head.value, cfg.data.height) == ("small", "angle_only", "up", 64)
+    derived = variant_of(None, net.encoder.value, net.heads.value)
+    assert (net.preset, derived, net.angle_head.value, cfg.data.height) == ("small", "angle_only", "up", 64)
     assert cfg.data.test.length == 1000 and (cfg.tilts.max_pitch, cfg.tilts.max_roll) == (90, 90)
     assert cfg.model.loss.angle_loss.value == "chord"
 

@@ -109,7 +109,13 @@ def resolve_device(device: str | torch.device | None) -> torch.device:
 
 # -- checkpoints ---------------------------------------------------------------------------------------------------
 def _describe(network: Mapping[str, Any]) -> str:
-    return f"preset={network.get('preset', 'paper')!r}, variant={network.get('variant') or 'full'!r}"
+    return f"preset={network.get('preset', 'paper')!r}, variant={_variant(network)!r}"
+
+
+def _variant(network: Mapping[str, Any]) -> str:
+    from upright.models.network import variant_of
+
+    return variant_of(network.get("variant"), network.get("encoder"), network.get("heads"))
 
 
 def load_checkpoint(
@@ -139,7 +145,10 @@ def load_checkpoint(
     network = dict(hparams.get("network") or {})
     if not network:
         raise ValueError(f"{path}: checkpoint has no 'network' hyper-parameters (written by train.py?)")
-    have_preset, have_variant = network.get("preset", "paper"), network.get("variant") or "full"
+    try:
+        have_preset, have_variant = network.get("preset", "paper"), _variant(network)
+    except ValueError as error:
+        raise ValueError(f"{path}: its network hyper-parameters are inconsistent: {error}") from error
     wrong = []
     if preset is not None and preset != have_preset:
         wrong.append(f"preset={preset!r}")

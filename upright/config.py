@@ -21,6 +21,21 @@ class Variant(Enum):
     vit_only = "vit_only"
     angle_only = "angle_only"
     lut_only = "lut_only"
+    cnn_lut = "cnn_lut"
+    vit_angle = "vit_angle"
+    vit_lut = "vit_lut"
+
+
+class Encoder(Enum):
+    cnn = "cnn"
+    vit = "vit"
+    dual = "dual"
+
+
+class Heads(Enum):
+    joint = "joint"
+    angle = "angle"
+    lut = "lut"
 
 
 class Alignment(Enum):
@@ -65,7 +80,9 @@ class NetworkSchema:
     """Arguments of :func:`upright.models.build_network` (see its docstring)."""
 
     preset: str = "small"
-    variant: Variant = Variant.full
+    variant: Variant | None = None  # None: derived from encoder (branches/) and heads (task/)
+    encoder: Encoder = Encoder.dual
+    heads: Heads = Heads.joint
     alignment: Alignment = Alignment.imp
     img_height: int | None = None
     circular_padding: CircularPadding | None = None

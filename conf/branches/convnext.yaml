@@ -1,6 +1,6 @@
 # @package model.network
 # Table VI row 2: the original ConvNeXt branch alone (zero padding, no HFM, no CA).
-variant: cnn_only
+encoder: cnn       # cnn | vit | dual; the heads come from task/
 circular_padding: none
 hfm: false
 channel_attention: false

@@ -1,6 +1,6 @@
 # @package model.network
 # Table VI row 4: + the high-frequency module (HFEConvBlk).
-variant: cnn_only
+encoder: cnn       # cnn | vit | dual; the heads come from task/
 circular_padding: stage1
 hfm: true
 channel_attention: false

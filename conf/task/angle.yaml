@@ -2,6 +2,6 @@
 # Table VII "Only-Angle": the angle head alone (the ConvNeXt angle path; no LUT decoder).
 model:
   network:
-    variant: angle_only
+    heads: angle             # joint | angle | lut; the encoder comes from branches/
 monitor: val/up/median
 monitor_mode: min

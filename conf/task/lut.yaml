@@ -2,6 +2,6 @@
 # Table VII "Only-Image": the LUT head alone (fused encoder + decoder; no angle head).
 model:
   network:
-    variant: lut_only
+    heads: lut             # joint | angle | lut; the encoder comes from branches/
 monitor: val/image/nmae
 monitor_mode: min

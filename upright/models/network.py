@@ -35,7 +35,17 @@ from upright.models.fusion import FusionBlock
 from upright.models.heads import Features, LUTHead, angle_head
 from upright.models.vit import CubeViT
 
-__all__ = ["PRESETS", "VARIANTS", "CNNEncoder", "DualEncoder", "UprightNet", "ViTEncoder", "build_network"]
+__all__ = [
+    "ENCODER_HEADS",
+    "PRESETS",
+    "VARIANTS",
+    "CNNEncoder",
+    "DualEncoder",
+    "UprightNet",
+    "ViTEncoder",
+    "build_network",
+    "variant_of",
+]
 
 #: Architecture of each preset. ``paper`` is the released code's (ConvNeXt-B, ViT-B/16 on 384 tokens).
 PRESETS: dict[str, dict[str, Any]] = {
@@ -81,7 +91,39 @@ VARIANTS: dict[str, tuple[bool, bool, bool, bool]] = {
     "vit_only": (False, True, True, True),
     "angle_only": (True, False, True, False),
     "lut_only": (True, True, False, True),
+    "cnn_lut": (True, False, False, True),
+    "vit_angle": (False, True, True, False),
+    "vit_lut": (False, True, False, True),
 }
+
+#: (encoder, heads) → variant: the branches config group chooses the encoder, the task group the heads.
+#: ``dual`` + ``angle`` is Table VII's "Only-Angle": the angle head reads only the ConvNeXt branch's Cf5, so
+#: a ViT would feed nothing and is not built.
+ENCODER_HEADS: dict[tuple[str, str], str] = {
+    ("dual", "joint"): "full",
+    ("dual", "angle"): "angle_only",
+    ("dual", "lut"): "lut_only",
+    ("cnn", "joint"): "cnn_only",
+    ("cnn", "angle"): "angle_only",
+    ("cnn", "lut"): "cnn_lut",
+    ("vit", "joint"): "vit_only",
+    ("vit", "angle"): "vit_angle",
+    ("vit", "lut"): "vit_lut",
+}
+
+
+def variant_of(variant: str | None = None, encoder: str | None = None, heads: str | None = None) -> str:
+    """The variant a network config names: ``variant`` itself, else the one of (``encoder``, ``heads``)
+    (defaults ``dual``, ``joint``); both given and in disagreement is an error."""
+    if encoder is None and heads is None:
+        return variant or "full"
+    key = (encoder or "dual", heads or "joint")
+    if key not in ENCODER_HEADS:
+        raise ValueError(f"unknown encoder/heads {key}; encoder: cnn | vit | dual, heads: joint | angle | lut")
+    derived = ENCODER_HEADS[key]
+    if variant is not None and variant != derived:
+        raise ValueError(f"variant={variant!r} contradicts encoder={key[0]!r}, heads={key[1]!r} (→ {derived!r})")
+    return derived
 
 
 class CNNEncoder(nn.Module):
@@ -222,13 +264,21 @@ _SWITCH_DEFAULTS: dict[str, Any] = {
 
 
 def build_network(
-    preset: str = "paper", *, variant: str = "full", alignment: str = "imp", **switches: Any
+    preset: str = "paper",
+    *,
+    variant: str | None = None,
+    alignment: str = "imp",
+    encoder: str | None = None,
+    heads: str | None = None,
+    **switches: Any,
 ) -> UprightNet:
     """Build the network of the paper or one of its ablations.
 
     Args:
         preset: ``"paper"`` (ConvNeXt-B + ViT-B, 246.7 M thop-counted parameters), ``"small"`` or ``"tiny"``.
-        variant: ``"full"``, ``"cnn_only"``, ``"vit_only"``, ``"angle_only"`` or ``"lut_only"``.
+        variant: ``"full"``, ``"cnn_only"``, ``"vit_only"``, ``"angle_only"``, ``"lut_only"``, ``"cnn_lut"``,
+            ``"vit_angle"`` or ``"vit_lut"``; or, instead, ``encoder`` (``cnn`` | ``vit`` | ``dual``) and
+            ``heads`` (``joint`` | ``angle`` | ``lut``), from which :func:`variant_of` derives it.
         alignment: ``"imp"`` (implicit, learned token projection) or ``"exp"`` (explicit, Cub2ERP).
         **switches: plain values overriding the preset: ``img_height`` (H; input H×2H, cube faces H/2),
             ``circular_padding`` (``"stage1"``/``"all"``/``"none"``), ``hfm``, ``channel_attention``,
@@ -242,6 +292,7 @@ def build_network(
         an :class:`UprightNet`; ``forward(erp B×3×H×W, cube B×6×3×F×F)`` returns "angles" (B×2 [pitch,
         roll] in degrees) and/or "lut" (B×3×H×W in [−1, 1]), and "up" (B×3) with ``angle_head="up"``.
     """
+    variant = variant_of(variant, encoder, heads)
     if variant not in VARIANTS:
         raise ValueError(f"unknown variant {variant!r}; choose one of {list(VARIANTS)}")
     if alignment not in ALIGNMENTS:
