@@ -298,11 +298,11 @@ class Corrector:
             if method == "vp" and mode == "lut":
                 raise ValueError("mode=lut needs a network with a LUT head; the training-free method vp has none")
             config = method_config(method)
-            for key in ("vp", "max_radius_deg"):
-                if key in options:
-                    if key not in config:
-                        raise ValueError(f"method={method} takes no {key!r}")
-                    config[key] = options.pop(key)
+            line_keys = set(method_config("hybrid")) - {"_target_", "prior"}  # vp, max_radius_deg, skyline, ...
+            for key in sorted(line_keys & set(options)):
+                if key not in config:
+                    raise ValueError(f"method={method} takes no {key!r}")
+                config[key] = options.pop(key)
             if network is not None:
                 from upright.methods import NetworkMethod
 
@@ -446,13 +446,8 @@ class Corrector:
 
 
 def _hybrid(prior: Any, config: Mapping[str, Any]) -> Any:
-    """A hybrid method around an already built network method (``config``: hybrid.yaml without its prior)."""
+    """A hybrid method around an already built network method, with the other fields of ``config``
+    (hybrid.yaml)."""
     from upright.methods import HybridMethod
 
-    return HybridMethod(
-        prior,
-        vp=config.get("vp"),
-        max_radius_deg=float(config.get("max_radius_deg", 45.0)),
-        skyline=config.get("skyline"),
-        zenith_rule_deg=config.get("zenith_rule_deg"),
-    )
+    return HybridMethod(prior, **{k: v for k, v in config.items() if k not in ("_target_", "prior")})

@@ -118,7 +118,6 @@ def _errors(estimates: list[Any], samples: list[dict[str, Any]]) -> np.ndarray:
 def run(args: argparse.Namespace | None = None) -> dict:
     """Score every row; print the tables; return ``{row: {"<group>@±K": metrics}}`` (and the calibration)."""
     args = args or _defaults()
-    torch.set_num_threads(max(1, torch.get_num_threads()))
     samples, names = _tilted_sets(args)
     print(f"{len(names)} panoramas of {args.root} split {args.split}, {len(samples)} tilted samples", flush=True)
     result: dict[str, Any] = {"rows": {}, "samples": len(samples)}

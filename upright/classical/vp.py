@@ -441,9 +441,9 @@ def refine_with_prior(
         config: estimator settings.
     """
     config = config or VPConfig()
-    small, segs = _segments(erp, config)
+    _, segs = _segments(erp, config)
     u0 = up_vector(float(prior_pitch), float(prior_roll)).double().numpy()
-    result = choose_with_prior(segs, small, u0, prior_sigma_deg, max_radius_deg, config)
+    result = choose_with_prior(segs, u0, prior_sigma_deg, max_radius_deg, config)
     if result.fallback:  # the prior exactly as given
         result.pitch, result.roll = float(prior_pitch), float(prior_roll)
     return result
@@ -573,7 +573,6 @@ def _frame_support(
 
 def choose_with_prior(
     segs: Segments,
-    small: np.ndarray | None,
     u0: np.ndarray,
     prior_sigma_deg: float,
     max_radius_deg: float,

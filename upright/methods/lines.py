@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -122,29 +123,18 @@ class HybridMethod(Method):
                 continue
             sigma = prior.sigma_deg if np.isfinite(prior.sigma_deg) else 10.0
             small, segs = _segments(image, self.config)
-            extra = []
+            skyline = []
             if self.skyline is not None:
                 sky = skyline_up(image, prior.up, self.skyline)
                 if sky is not None:
-                    extra.append(_Candidate(sky.up, "skyline", sky.strength, sky.points, sky.strength))
-            result = choose_with_prior(segs, small, prior.up, sigma, self.max_radius_deg, self.config, extra)
+                    skyline.append(_Candidate(sky.up, "skyline", sky.strength, sky.points, sky.strength))
+            result = choose_with_prior(segs, prior.up, sigma, self.max_radius_deg, self.config, skyline)
             alone = self._zenith_rule(small, segs, prior, result)
             if alone is not None:
                 result = alone
             extra = {**prior.extra, "prior_pitch": prior.pitch, "prior_roll": prior.roll, "prior_sigma_deg": sigma}
             if result.fallback:
-                out.append(
-                    Estimate(
-                        up=prior.up,
-                        confidence=prior.confidence,
-                        sigma_deg=prior.sigma_deg,
-                        source="prior",
-                        pitch=prior.pitch,
-                        roll=prior.roll,
-                        generated=prior.generated,
-                        extra=extra,
-                    )
-                )
+                out.append(replace(prior, source="prior", extra=extra))
                 continue
             agreement = float(np.degrees(np.arccos(np.clip(result.up @ prior.up, -1.0, 1.0))))
             score = result.confidence * float(np.exp(-0.5 * (agreement / max(sigma, 5.0)) ** 2))
