@@ -10,17 +10,20 @@ import torch
 from conftest import smooth_panorama
 
 from upright.geometry import (
+    column_directions,
     correct,
     correct_bands,
     cube_to_erp,
     directions_to_pixels,
     erp_directions,
     erp_to_cube,
+    from_column_frames,
     lut_rotation,
     rotation_matrix,
     rotation_to_angles,
     sample_directions,
     tilt,
+    to_column_frames,
     up_vector,
     up_vector_to_angles,
     upright_lut,
@@ -225,3 +228,21 @@ def test_correct_bands_cover_the_image_in_order():
     bands = list(correct_bands(tilted, 10.0, 20.0, max_pixels=64 * 5))
     assert [(r0, r1) for r0, r1, _ in bands] == [(r, min(32, r + 5)) for r in range(0, 32, 5)]
     torch.testing.assert_close(torch.cat([b for _, _, b in bands], dim=2), correct(tilted, 10.0, 20.0))
+
+
+def test_column_frames_against_a_numpy_reference():
+    h, w = 6, 12
+    vectors = torch.randn(2, 3, h, w, dtype=torch.float64)
+    lon = (np.arange(w) + 0.5) / w * 2 * np.pi - np.pi  # the column convention, written out
+    zero, one = np.zeros_like(lon), np.ones_like(lon)
+    rz = np.stack([[np.cos(lon), -np.sin(lon), zero], [np.sin(lon), np.cos(lon), zero], [zero, zero, one]])
+    expected = np.einsum("abj,nbij->naij", rz, vectors.numpy())
+    np.testing.assert_allclose(from_column_frames(vectors).numpy(), expected, atol=1e-12)
+    torch.testing.assert_close(to_column_frames(from_column_frames(vectors)), vectors)
+    # every column's frame sees its own pixels in the x-z plane; mapped back they are the ERP directions
+    d = erp_directions(h, w, dtype=torch.float64).permute(2, 0, 1)
+    local = column_directions(h, w, dtype=torch.float64)
+    assert local[1].abs().max() == 0 and torch.allclose(local[:, :, 0], local[:, :, -1])
+    torch.testing.assert_close(from_column_frames(local[None])[0], d)
+    with pytest.raises(ValueError, match="B×3×h×w"):
+        from_column_frames(torch.zeros(3, h, w))

@@ -11,7 +11,7 @@ import torch
 from conftest import smooth_panorama
 from torch import nn
 
-from upright.geometry import cube_to_erp, erp_to_cube, rotation_matrix, up_vector
+from upright.geometry import cube_to_erp, erp_directions, erp_to_cube, rotation_matrix, up_vector, upright_lut
 from upright.models import PRESETS, build_network, count_macs, count_params_thop_style
 from upright.models.alignment import ExplicitAlignment, ImplicitAlignment
 from upright.models.blocks import ChannelAttention, HighFrequencyEnhance, LayerNorm, LonPad, conv3x3
@@ -435,3 +435,30 @@ def test_benchmark_tiny_row(tmp_path) -> None:
     assert row["preset"] == "tiny" and row["fp32_ms"] > 0 and row["bf16_fps"] > 0
     assert row["params_m"] == pytest.approx(count_params_thop_style(build_network("tiny"), *inputs(1)) / 1e6)
     assert json.loads(out.read_text())["rows"][0]["gmac"] == pytest.approx(row["gmac"])
+
+
+# ------------------------------------------------------------------------------------------ LUT output
+
+
+def test_column_rotation_output_starts_at_identity_and_represents_any_tilt() -> None:
+    from upright.models.decoder import _column_rotation
+
+    net = build_network("tiny", variant="cnn_lut", lut_output="column_rotation")
+    lut = net(*inputs())["lut"]
+    identity = erp_directions(64, 128).permute(2, 0, 1).expand_as(lut)
+    torch.testing.assert_close(lut, identity, atol=1e-6, rtol=0)
+    # A rigid tilt R is the column-frame rotation Rz(-lon) R Rz(lon): its first and third columns are the
+    # decoder's six channels; the result must be upright_lut (numpy reference for the frames).
+    h, w, (p, r) = 8, 16, (35.0, -20.0)
+    lon = (np.arange(w) + 0.5) / w * 2 * np.pi - np.pi
+    rot = rotation_matrix(p, r).double().numpy()
+    raw = np.zeros((1, 6, h, w))
+    for j, angle in enumerate(lon):
+        rz = np.array([[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]])
+        local = rz.T @ rot @ rz
+        raw[0, :3, :, j] = local[:, 0:1]
+        raw[0, 3:, :, j] = local[:, 2:3]
+    out = _column_rotation(torch.from_numpy(raw))
+    torch.testing.assert_close(out, upright_lut(p, r, h, w, dtype=torch.float64))
+    with pytest.raises(ValueError, match="output must be one of"):
+        build_network("tiny", variant="cnn_lut", lut_output="rgb")

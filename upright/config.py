@@ -59,6 +59,11 @@ class AnglePool(Enum):
     flatten = "flatten"
 
 
+class LutOutput(Enum):
+    direct = "direct"
+    column_rotation = "column_rotation"
+
+
 class AngleLoss(Enum):
     smooth_l1 = "smooth_l1"
     chord = "chord"
@@ -89,6 +94,7 @@ class NetworkSchema:
     hfm: bool | None = None
     channel_attention: bool | None = None
     ca_ratio: float | None = None
+    lut_output: LutOutput | None = None
     imp_shared_projection: bool | None = None
     angle_head: AngleHead | None = None
     angle_pool: AnglePool | None = None

@@ -2,6 +2,9 @@
 # and real_panoramas_train2, 183 panoramas that may be trained on), with fresh continuous tilts, label-free
 # augmentation and camera artefacts; validate and test on the 22 panoramas of the real dev split (never trained
 # on). Elsewhere set data.source.real_train / real_train2 / dev_root to your own folders.
+defaults:
+  - eval: real_dev        # validation/test sets (data/eval/): real_dev | synthetic
+  - _self_
 _target_: upright.data.PanoramaDataModule
 height: 64
 batch_size: 32
@@ -49,19 +52,3 @@ train:
     synthetic: 1
     real_train: 20
     real_train2: 20
-val:
-  _target_: upright.data.FolderPanoramas
-  _partial_: true
-  root: ${data.source.dev_root}
-  split_file: ${data.source.dev_root}/SPLITS.md
-  split: dev
-  validate: true
-  cache: true
-test:
-  _target_: upright.data.FolderPanoramas
-  _partial_: true
-  root: ${data.source.dev_root}
-  split_file: ${data.source.dev_root}/SPLITS.md
-  split: dev
-  validate: true
-  cache: true

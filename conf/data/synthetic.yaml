@@ -1,4 +1,7 @@
 # The embedded procedural panoramas (upright.synthetic): nothing to download.
+defaults:
+  - eval: synthetic       # validation/test sets (data/eval/): synthetic | real_dev
+  - _self_
 _target_: upright.data.PanoramaDataModule
 height: 64              # ERP height; width 2·height, cube faces height/2
 batch_size: 32
@@ -22,18 +25,4 @@ train:
   length: 4000          # distinct training scenes (fresh tilts every epoch)
   seed: 0
   kind: null          # null = mixed (60% indoor, 30% outdoor, 10% sparse) | indoor | outdoor | sparse
-  cache: true
-val:
-  _target_: upright.data.SyntheticPanoramas
-  _partial_: true
-  length: 200
-  seed: 1000
-  kind: null
-  cache: true
-test:
-  _target_: upright.data.SyntheticPanoramas
-  _partial_: true
-  length: 1000
-  seed: 2000
-  kind: null
   cache: true

@@ -25,17 +25,21 @@ from upright.geometry.rotation import (
     up_vector_to_angles,
 )
 from upright.geometry.sphere import (
+    column_directions,
     correct,
     correct_bands,
     directions_to_pixels,
     erp_directions,
+    from_column_frames,
     lut_rotation,
     sample_directions,
     tilt,
+    to_column_frames,
     upright_lut,
 )
 
 __all__ = [
+    "column_directions",
     "correct",
     "correct_bands",
     "cube_face_directions",
@@ -43,12 +47,14 @@ __all__ = [
     "directions_to_pixels",
     "erp_directions",
     "erp_to_cube",
+    "from_column_frames",
     "lut_rotation",
     "nearest_rotation",
     "rotation_matrix",
     "rotation_to_angles",
     "sample_directions",
     "tilt",
+    "to_column_frames",
     "up_vector",
     "up_vector_to_angles",
     "upright_lut",

@@ -59,6 +59,45 @@ def erp_directions(
     return _cached_directions(int(h), int(w), _device(device), dtype)
 
 
+def _column_lon(w: int, device: torch.device, dtype: torch.dtype) -> tuple[Tensor, Tensor]:
+    lon = (torch.arange(w, device=device, dtype=torch.float64) + 0.5) / w * (2 * math.pi) - math.pi
+    return torch.cos(lon).to(dtype), torch.sin(lon).to(dtype)
+
+
+def from_column_frames(local: Tensor) -> Tensor:
+    """Vectors given in each ERP column's own frame → the camera frame, ``B×3×h×w`` → ``B×3×h×w``.
+
+    The frame of column j is the camera frame turned about z by that column's longitude, ``Rz(lon_j)``: its x
+    axis points at the column's equator pixel, z stays up. So ``from_column_frames(column_directions(h, w))``
+    is :func:`erp_directions` (channel-first). A map that moves with a yaw of the image (what a network with
+    circular padding computes) is yaw-equivariant in this frame.
+    """
+    if local.ndim != 4 or local.shape[1] != 3:
+        raise ValueError(f"from_column_frames: expected B×3×h×w vectors, got {tuple(local.shape)}")
+    cos, sin = _column_lon(local.shape[-1], local.device, local.dtype)
+    x, y, z = local.unbind(1)
+    return torch.stack([cos * x - sin * y, sin * x + cos * y, z], dim=1)
+
+
+def to_column_frames(vectors: Tensor) -> Tensor:
+    """Inverse of :func:`from_column_frames`: camera-frame vectors ``B×3×h×w`` in each column's frame."""
+    if vectors.ndim != 4 or vectors.shape[1] != 3:
+        raise ValueError(f"to_column_frames: expected B×3×h×w vectors, got {tuple(vectors.shape)}")
+    cos, sin = _column_lon(vectors.shape[-1], vectors.device, vectors.dtype)
+    x, y, z = vectors.unbind(1)
+    return torch.stack([cos * x + sin * y, -sin * x + cos * y, z], dim=1)
+
+
+def column_directions(
+    h: int, w: int, *, device: torch.device | str | None = None, dtype: torch.dtype = torch.float32
+) -> Tensor:
+    """Pixel directions in their column's frame, ``3×h×w``: ``(cos lat_i, 0, sin lat_i)`` in every column."""
+    i = torch.arange(h, device=_device(device), dtype=torch.float64)
+    lat = math.pi / 2 - (i + 0.5) / h * math.pi
+    col = torch.stack([torch.cos(lat), torch.zeros_like(lat), torch.sin(lat)]).to(dtype)  # 3×h
+    return col[:, :, None].expand(3, h, w).contiguous()
+
+
 def _lon_lat(x: Tensor, y: Tensor, z: Tensor) -> tuple[Tensor, Tensor]:
     if x.requires_grad or y.requires_grad or z.requires_grad:
         # atan2(0, 0) and hypot(0, 0) have no gradient; nudge exact pole directions off the axis.

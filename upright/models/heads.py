@@ -110,6 +110,8 @@ class LUTHead(nn.Module):
         channels: widths of the five maps.
         channel_attention: build the channel attention (else ``nn.Identity``).
         ca_ratio: its bottleneck ratio (0.8).
+        output: the decoder's output, ``"direct"`` (the paper) or ``"column_rotation"``
+            (:class:`~upright.models.decoder.LUTDecoder`).
     """
 
     def __init__(
@@ -118,10 +120,11 @@ class LUTHead(nn.Module):
         *,
         channel_attention: bool = True,
         ca_ratio: float = 0.8,
+        output: str = "direct",
     ) -> None:
         super().__init__()
         self.ca = nn.ModuleList(ChannelAttention(c, ca_ratio) if channel_attention else nn.Identity() for c in channels)
-        self.decoder = LUTDecoder(channels)
+        self.decoder = LUTDecoder(channels, output=output)
 
     def forward(self, feats: Features) -> dict[str, Tensor]:
         return {"lut": self.decoder([ca(x) for ca, x in zip(self.ca, feats.maps, strict=True)])}

@@ -253,6 +253,7 @@ _SWITCH_DEFAULTS: dict[str, Any] = {
     "hfm": True,  # HFM
     "channel_attention": True,  # CA
     "ca_ratio": 0.8,
+    "lut_output": "direct",  # "direct" (the paper: 2σ − 1) | "column_rotation" (beyond the paper)
     "imp_shared_projection": False,  # the code: one 384→512 Linear per tap; the paper: a single one
     "angle_head": "euler",  # "euler" (the paper) | "up" (up-vector head, beyond the paper)
     "angle_pool": "avg",  # "avg" (the paper) | "flatten" (keeps the spatial layout)
@@ -282,8 +283,9 @@ def build_network(
         alignment: ``"imp"`` (implicit, learned token projection) or ``"exp"`` (explicit, Cub2ERP).
         **switches: plain values overriding the preset: ``img_height`` (H; input H×2H, cube faces H/2),
             ``circular_padding`` (``"stage1"``/``"all"``/``"none"``), ``hfm``, ``channel_attention``,
-            ``ca_ratio``, ``imp_shared_projection``, ``angle_head`` (``"euler"``/``"up"``), ``angle_pool``
-            (``"avg"``/``"flatten"``), ``vit_mlp_dim`` (3072 code / 768 paper), ``erp_imagenet_norm``,
+            ``ca_ratio``, ``lut_output`` (``"direct"``/``"column_rotation"``), ``imp_shared_projection``,
+            ``angle_head`` (``"euler"``/``"up"``), ``angle_pool`` (``"avg"``/``"flatten"``), ``vit_mlp_dim``
+            (3072 code / 768 paper), ``erp_imagenet_norm``,
             ``cube_imagenet_norm``, ``ls_init``, ``pretrained_path`` and the architecture keys of
             :data:`PRESETS` (``convnext_depths``, ``convnext_dims``, ``vit_dim``, ``vit_depth``,
             ``vit_heads``, ``vit_dim_head``, ``vit_taps``).
@@ -343,7 +345,9 @@ def build_network(
         grid = (h // 32, h // 16)
         heads["angle"] = angle_head(cfg["angle_head"], channels[-1], cfg["angle_pool"], grid)
     if use_lut:
-        heads["lut"] = LUTHead(channels, channel_attention=cfg["channel_attention"], ca_ratio=cfg["ca_ratio"])
+        heads["lut"] = LUTHead(
+            channels, channel_attention=cfg["channel_attention"], ca_ratio=cfg["ca_ratio"], output=cfg["lut_output"]
+        )
 
     config = {"preset": preset, "variant": variant, "alignment": alignment, **switches}
     net = UprightNet(encoder, heads, h, config)
