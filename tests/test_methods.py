@@ -196,6 +196,18 @@ def test_methods_build_from_their_config_files() -> None:
         build_method("nope")
 
 
+def test_identity_baseline_answers_upright_and_the_system_leaves_its_images_as_they_are() -> None:
+    from upright.methods.system import MethodSystem
+
+    estimates = build_method("identity").estimate([np.zeros((8, 16, 3), np.uint8)] * 2)
+    assert [(e.pitch, e.roll, e.source) for e in estimates] == [(0.0, 0.0, "identity")] * 2
+    tilted = torch.rand(2, 3, 8, 16)
+    torch.testing.assert_close(MethodSystem.corrected(tilted, torch.zeros(2, 2), [0, 1]), tilted)
+    flipped = MethodSystem.corrected(tilted, torch.tensor([[0.0, 180.0], [0.0, 180.0]]), [1])
+    torch.testing.assert_close(flipped[0], tilted[0])  # declined: unchanged
+    torch.testing.assert_close(flipped[1], tilted[1].flip(-2).flip(-1), atol=1e-5, rtol=0)  # 180° roll: (x, -y, -z)
+
+
 def test_isotonic_is_the_least_squares_monotone_fit() -> None:
     values = np.array([0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0])
     fit = isotonic(values)

@@ -10,6 +10,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 from hydra import compose, initialize_config_dir
@@ -333,6 +334,11 @@ def test_eval_training_free_and_hybrid_methods_on_the_same_tilts(trained_run, tm
     assert (tmp_path / "vp" / "tilts_test.csv").read_text() == (tmp_path / "h" / "tilts_test.csv").read_text()
     assert "test/up/median" in vp and (tmp_path / "vp" / "estimates_test.csv").is_file()  # over all samples
     assert vp["test/up/acc@5"] <= vp["test/coverage"] + 1e-6  # a declined sample is a miss
+    identity = evaluate(into(compose_cfg("eval", overrides=[*base, "method=identity"]), tmp_path / "id"))
+    tilts = np.loadtxt(tmp_path / "id" / "tilts_test.csv", delimiter=",", skiprows=1, usecols=(2, 3), ndmin=2)
+    tilt_deg = np.degrees(np.arccos(np.cos(np.radians(tilts[:, 0])) * np.cos(np.radians(tilts[:, 1]))))
+    assert identity["test/up/median"] == pytest.approx(np.median(tilt_deg), abs=1e-3)  # doing nothing: the tilt
+    assert {"test/image/psnr", "test/image/ssim"} <= set(identity) and "test/image/psnr" in vp
     with pytest.raises(ValueError, match="needs ckpt_path"):
         evaluate(into(compose_cfg("eval", overrides=base), tmp_path / "x"))
     with pytest.raises(FileNotFoundError, match="no such checkpoint"):

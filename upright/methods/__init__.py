@@ -4,6 +4,7 @@
 ``network``  the trained network (:class:`NetworkMethod`), with rotation ensembling and iterative refinement
 ``vp``       training-free lines / vanishing points / horizon (:class:`LineMethod`); may decline
 ``hybrid``   the network's answer settled by the global line evidence (:class:`HybridMethod`); the default
+``identity`` the do-nothing baseline (:class:`IdentityMethod`): every panorama taken as upright
 =========  ====================================================================================================
 
 Each is described by a YAML file in ``upright/conf/method/`` (``_target_`` + arguments), which
@@ -20,6 +21,7 @@ from typing import Any
 
 from upright.methods.base import DECLINED, Estimate, Method
 from upright.methods.calibration import Calibration
+from upright.methods.identity import IdentityMethod
 from upright.methods.lines import HybridMethod, LineMethod
 from upright.methods.network import NetworkMethod
 
@@ -29,6 +31,7 @@ __all__ = [
     "Calibration",
     "Estimate",
     "HybridMethod",
+    "IdentityMethod",
     "LineMethod",
     "Method",
     "NetworkMethod",
@@ -36,7 +39,7 @@ __all__ = [
     "method_config",
 ]
 
-METHOD_NAMES = ("network", "vp", "hybrid")
+METHOD_NAMES = ("network", "vp", "hybrid", "identity")
 _NETWORK_TARGET = "upright.methods.NetworkMethod"
 
 

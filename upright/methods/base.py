@@ -26,7 +26,8 @@ class Estimate:
             :mod:`upright.methods.calibration`); 0 for a declined estimate.
         sigma_deg: the expected (median) error of ``up`` in degrees; what a hybrid uses to size its search.
         source: the evidence behind the answer: ``network``, ``manhattan`` (vertical lines), ``horizon``,
-            ``prior`` (a hybrid that fell back to its prior) or ``declined``.
+            ``prior`` (a hybrid that fell back to its prior), ``identity`` (the do-nothing baseline) or
+            ``declined``.
         pitch, roll: degrees with ``up == up_vector(pitch, roll)`` (NaN when declined).
         generated: the network's generated upright panorama (uint8 H×W×3, ``lut`` mode), else ``None``.
         extra: method-specific numbers for reports (e.g. the ensemble spread).

@@ -7,7 +7,10 @@ Keys (``test/…``):
   miss (scored with the antipode of the truth, a 180° error);
 * the same keys under ``test/answered/…`` over the answered samples only;
 * ``test/coverage`` (fraction answered), ``test/fallback`` (hybrid: fraction where the prior was kept),
-  ``test/confidence`` (mean confidence).
+  ``test/confidence`` (mean confidence);
+* ``test/image/{nrmse,nmae,psnr,ssim}`` of :class:`upright.metrics.ImageMetrics`: the tilted panorama
+  corrected by the estimated angles (left as it is where the method declined) against the upright one, so
+  every method, the identity baseline included, is scored on the images as the networks are.
 
 Per-sample ``predictions_test.csv`` (answered samples) and ``estimates_test.csv`` (every sample: source,
 confidence, expected error, error) are written to the run directory.
@@ -24,9 +27,9 @@ import torch
 from torch import Tensor
 from torchmetrics import SumMetric
 
-from upright.geometry import up_vector, up_vector_to_angles
+from upright.geometry import correct, up_vector, up_vector_to_angles
 from upright.methods.base import Method
-from upright.metrics import AngleMetrics
+from upright.metrics import AngleMetrics, ImageMetrics
 from upright.metrics.functional import up_vector_error
 from upright.metrics.records import sample_ids, write_predictions
 
@@ -51,6 +54,7 @@ class MethodSystem(L.LightningModule):
         self.method = method
         self.all_metrics = AngleMetrics(prefix="test")
         self.answered_metrics = AngleMetrics(prefix="test/answered")
+        self.image_metrics = ImageMetrics(prefix="test")
         # torchmetrics states: summed / concatenated across DDP ranks before compute
         self.seen, self.answered, self.fallbacks, self.confidence = SumMetric(), SumMetric(), SumMetric(), SumMetric()
         self._rows: list[list[object]] = []
@@ -73,6 +77,7 @@ class MethodSystem(L.LightningModule):
                 preds.append(up_vector_to_angles(flipped).tolist())
         pred = torch.tensor(preds, dtype=torch.float64)
         self.all_metrics.update(pred, target)
+        self.image_metrics.update(self.corrected(batch["erp"], pred, answered), batch["upright"])
         if answered:
             self.answered_metrics.update(pred[answered], target[answered])
             self._answered_ids += [ids[k] for k in answered]
@@ -95,6 +100,14 @@ class MethodSystem(L.LightningModule):
         self.fallbacks.update(torch.tensor(float(sum(e.source == "prior" for e in estimates))))
         self.confidence.update(torch.tensor(float(sum(e.confidence for e in estimates))))
 
+    @staticmethod
+    def corrected(tilted: Tensor, pred: Tensor, answered: list[int]) -> Tensor:
+        """``tilted`` (B×3×H×W) corrected by ``pred`` (B×2 degrees) where answered, else unchanged."""
+        angles = torch.zeros(tilted.shape[0], 2, dtype=tilted.dtype, device=tilted.device)
+        if answered:
+            angles[answered] = pred[answered].to(angles)
+        return correct(tilted, angles[:, 0], angles[:, 1]).clamp(0, 1)
+
     def on_test_epoch_end(self) -> None:
         seen = self.seen.compute().clamp_min(1.0)
         values: dict[str, Tensor] = {
@@ -105,6 +118,7 @@ class MethodSystem(L.LightningModule):
             values["test/fallback"] = self.fallbacks.compute() / seen
         values.update(self.all_metrics.compute())
         values.update(self.answered_metrics.compute())
+        values.update(self.image_metrics.compute())
         if self.trainer is not None and self.trainer.is_global_zero:
             root = Path(self.trainer.default_root_dir)
             write_predictions(root / "predictions_test.csv", self._answered_ids, self.answered_metrics.per_sample())
@@ -112,7 +126,8 @@ class MethodSystem(L.LightningModule):
                 writer = csv.writer(handle)
                 writer.writerow(ESTIMATE_FIELDS)
                 writer.writerows(self._rows)
-        for metric in (self.all_metrics, self.answered_metrics, self.seen, self.answered, self.fallbacks):
+        for metric in (self.all_metrics, self.answered_metrics, self.image_metrics, self.seen, self.answered):
             metric.reset()
+        self.fallbacks.reset()
         self.confidence.reset()
         self.log_dict({k: v.float() for k, v in values.items()}, sync_dist=False)
