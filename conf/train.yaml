@@ -31,6 +31,4 @@ seed: 100
 train: true
 test: true
 ckpt_path: null         # resume training from this checkpoint
-monitor: val/up/median  # checkpoint selection (set by task/)
-monitor_mode: min
 print_metrics: true

@@ -1,12 +1,16 @@
-"""``upright report``: paper-layout tables, CSV and PNG plots from (fake and real) multirun directories."""
+"""``upright report``: paper-layout tables, CSV, PNG plots and the HTML page from (fake and real) multiruns."""
 
 from __future__ import annotations
 
+import base64
 import csv
 import json
 import re
+import shutil
 import subprocess
 import sys
+import urllib.parse
+from html.parser import HTMLParser
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +19,7 @@ import yaml
 
 from upright.report import build_report, paper_numbers
 from upright.report import cli as report_cli
+from upright.report.html import metrics_csvs, read_history
 from upright.report.jobs import read_multirun
 from upright.report.plots import tilt_bins
 
@@ -113,6 +118,92 @@ def assert_png(path: Path) -> None:
 
     image = matplotlib.image.imread(path)
     assert image.ndim == 3 and image.shape[0] > 100 and image.shape[1] > 100
+
+
+def write_lightning_csv(path: Path, steps: int = 60, every: int = 10, val_every: int = 20, seed: int = 0) -> None:
+    """A Lightning ``CSVLogger`` metrics.csv: a training row every ``every`` steps, a validation row per epoch."""
+    rng = np.random.default_rng(seed)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fields = ["epoch", "lr-AdamW", "step", "time/train_minutes", "train/loss", "val/image/psnr", "val/up/median"]
+    with path.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=fields, restval="")
+        writer.writeheader()
+        writer.writerow({"lr-AdamW": 0.002, "step": 0})
+        for step in range(every - 1, steps, every):
+            writer.writerow({"epoch": step // val_every, "step": step, "train/loss": 20 - step / 10 + rng.normal()})
+            if (step + 1) % val_every == 0:
+                writer.writerow({"epoch": step // val_every, "step": step, "time/train_minutes": step / 30,
+                                 "val/up/median": 9 - step / 20, "val/image/psnr": 12 + step / 30})  # fmt: skip
+
+
+class Page(HTMLParser):
+    """Collects the tables (attributes, rows of cell texts), images, links and ids of a page; checks nesting."""
+
+    VOID = {"area", "base", "br", "col", "embed", "hr", "img", "input", "link", "meta", "source", "track", "wbr"}
+
+    def __init__(self, text: str) -> None:
+        super().__init__()
+        self.stack: list[str] = []
+        self.errors: list[str] = []
+        self.tables: list[dict] = []
+        self.images: list[dict[str, str]] = []
+        self.links: list[str] = []
+        self.ids: set[str] = set()
+        self.cell: list[str] | None = None
+        self.feed(text)
+        self.close()
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        a = {k: v or "" for k, v in attrs}
+        if "id" in a:
+            self.ids.add(a["id"])
+        if tag == "img":
+            self.images.append(a)
+        elif tag == "a" and "href" in a:
+            self.links.append(a["href"])
+        elif tag == "table":
+            self.tables.append({"attrs": a, "rows": []})
+        elif tag == "tr":
+            self.tables[-1]["rows"].append([])
+        elif tag in ("td", "th"):
+            self.cell = []
+        if tag not in self.VOID:
+            self.stack.append(tag)
+
+    def handle_endtag(self, tag: str) -> None:
+        if tag in self.VOID:
+            return
+        if not self.stack or self.stack[-1] != tag:
+            self.errors.append(f"</{tag}> closes <{self.stack[-1] if self.stack else None}>")
+            return
+        self.stack.pop()
+        if tag in ("td", "th") and self.cell is not None:
+            self.tables[-1]["rows"][-1].append(" ".join("".join(self.cell).split()))
+            self.cell = None
+
+    def handle_data(self, data: str) -> None:
+        if self.cell is not None:
+            self.cell.append(data)
+
+    def report_tables(self) -> list[dict]:
+        return [t for t in self.tables if t["attrs"].get("class") == "report"]
+
+
+def parse_page(path: Path) -> tuple[str, Page]:
+    text = path.read_text(encoding="utf-8")
+    page = Page(text)
+    assert not page.errors, page.errors[:5]
+    assert page.stack == [], page.stack  # every element closed
+    return text, page
+
+
+def assert_links_resolve(index: Path, page: Page) -> None:
+    for link in page.links:
+        if link.startswith("#"):
+            assert link[1:] in page.ids, link
+        else:
+            assert not urllib.parse.urlparse(link).scheme, link  # relative, no http(s)/file
+            assert (index.parent / urllib.parse.unquote(link)).exists(), link
 
 
 # -- tests -------------------------------------------------------------------------------------------------
@@ -339,6 +430,113 @@ def test_paper_numbers_match_the_reference_transcription(shared_dir):
     medians = re.findall(r"- (Exp|Imp): ([\d., ]+)", facts.read_text().split("## 7.", 1)[1])
     got = [tuple(float(v) for v in values.split(",")) for _, values in medians[:4]]
     assert got == [p.BIN_MEDIANS[d][a] for d in ("sun360", "m3d") for a in ("exp", "imp")]
+
+
+@pytest.fixture
+def dashboard(tmp_path):
+    """A Table VI multirun (job 3 without metrics.json) with training logs, reported into a separate directory."""
+    run = fake_multirun(tmp_path / "mr", "table6", "branches", TABLE6, missing=(3,), extra=["note=<b>&x</b>"])
+    for i in (0, 1, 2, 4):
+        write_lightning_csv(run / str(i) / "csv" / "metrics.csv", seed=i)
+        (run / str(i) / "cpu_tables.log").write_text("log\n")
+        config = yaml.safe_load((run / str(i) / "config.yaml").read_text())
+        (run / str(i) / "config.yaml").write_text(yaml.safe_dump({**config, "monitor": "val/up/median"}))
+    return run, build_report(run, out=tmp_path / "out")
+
+
+def test_html_dashboard_holds_the_tables_plots_and_links(dashboard):
+    run, report = dashboard
+    assert report.html == run.parent / "out" / "index.html"
+    text, page = parse_page(report.html)
+    # one <table> per report table, with the cells of the Markdown table
+    tables = [t for group in report.tables.values() for t in group]
+    html_tables = page.report_tables()
+    assert [t["attrs"]["data-table"] for t in html_tables] == [t.name for t in tables]
+    markdown = report.markdown.read_text()
+    for table, html_table in zip(tables, html_tables, strict=True):
+        header, rows = md_table(markdown, table.title)
+        assert html_table["rows"][0] == header, table.title
+        assert {r[0]: r for r in html_table["rows"][1:]} == rows, table.title
+    # the same numbers as the CSV
+    with (run.parent / "out" / "table6.csv").open(newline="") as handle:
+        records = [r for r in csv.DictReader(handle) if r["table"] == "table6"]
+    header, *body = html_tables[0]["rows"]
+    for record, cells in zip(records, body, strict=True):
+        assert cells[0] == record["row"]
+        paper_cell = cells[header.index("<1° paper")]
+        assert float(paper_cell) == pytest.approx(float(record["acc@1 (paper, %)"]), abs=0.05)
+        if record["acc@1 (ours, %)"]:
+            assert float(cells[header.index("<1°")]) == pytest.approx(float(record["acc@1 (ours, %)"]), abs=0.05)
+        else:
+            assert cells[header.index("<1°")] == "—"
+    # plots embedded as PNG data URIs, and the training curves; nothing fetched from the network
+    assert len(page.images) == len(report.plots) + 1
+    for image in page.images:
+        assert image["src"].startswith("data:image/png;base64,"), image["src"][:40]
+        assert base64.b64decode(image["src"].split(",", 1)[1])[:8] == PNG_SIGNATURE
+    assert 'src="http' not in text and "<script" not in text and "<link" not in text and "url(" not in text
+    # the status table: every job, with relative links to its files that exist
+    jobs = next(t for t in page.tables if t["attrs"].get("class") == "jobs")
+    assert [r[0] for r in jobs["rows"][1:]] == [str(i) for i in range(6)]
+    by_job = {r[0]: r for r in jobs["rows"][1:]}
+    head = jobs["rows"][0]
+    assert by_job["3"][head.index("Status")] == "missing: no metrics.json"
+    assert by_job["1"][head.index("up median (°)")] == "2.50" and by_job["3"][head.index("up median (°)")] == ""
+    assert by_job["2"][head.index("train time")] == "2.0 min"  # last time/train_minutes of metrics.csv (59 / 30)
+    assert {"dir", "metrics.json", "config.yaml", "cpu_tables.log", "metrics.csv"} <= set(by_job["0"][-1].split())
+    assert "metrics.json" not in by_job["3"][-1].split()
+    assert_links_resolve(report.html, page)
+    assert any(link.endswith("/0/metrics.json") for link in page.links)
+    # header: the multirun, the time, jobs per status; text from files is escaped
+    assert str(run) in text and "5 ok" in text and "1 missing" in text and "UTC" in text
+    assert "<b>&x</b>" not in text and "&lt;b&gt;&amp;x&lt;/b&gt;" in text
+
+
+def test_html_dashboard_survives_missing_and_truncated_training_logs(tmp_path):
+    run = fake_multirun(tmp_path / "mr", "sweepy", "seed", ["1", "2", "3", "4", "5"])
+    write_lightning_csv(run / "0" / "csv" / "metrics.csv")
+    good = (run / "0" / "csv" / "metrics.csv").read_text()
+    (run / "1" / "csv").mkdir()
+    (run / "1" / "csv" / "metrics.csv").write_text(good[: len(good) // 2 + 7])  # cut inside a row
+    (run / "2" / "csv").mkdir()
+    (run / "2" / "csv" / "metrics.csv").write_text("epoch,lr-Ad")  # cut inside the header
+    write_lightning_csv(run / "3" / "csv" / "version_0" / "metrics.csv")  # a CSVLogger with versions
+    # job 4: no csv/ at all
+    truncated = read_history(metrics_csvs(run / "1"))
+    assert truncated.series["train/loss"] and len(truncated.series["train/loss"]) < 6
+    assert metrics_csvs(run / "3") == [run / "3" / "csv" / "version_0" / "metrics.csv"]
+    report = build_report(run, out=tmp_path / "out")
+    text, page = parse_page(report.html)
+    assert len(page.report_tables()) == 1 and len(page.images) == len(report.plots) + 1
+    assert "job 2: csv/metrics.csv has no rows with a step column" in text
+    assert "job 4: no csv/metrics.csv" in text
+    assert "job 0:" not in text and "job 3:" not in text  # drawn
+    assert_links_resolve(report.html, page)
+    # without plots: still a page, with the tables and no images
+    bare = build_report(run, out=tmp_path / "bare", plots=False)
+    _, page = parse_page(bare.html)
+    assert len(page.report_tables()) == 1 and page.images == []
+
+
+BROWSERS = ("chromium", "chromium-browser", "google-chrome", "headless_shell")
+
+
+def test_html_dashboard_renders_in_a_headless_browser(dashboard, tmp_path):
+    browser = next((found for name in BROWSERS if (found := shutil.which(name))), None)
+    if browser is None:
+        pytest.skip(f"no browser found ({', '.join(BROWSERS)})")
+    _, report = dashboard
+    shot = tmp_path / "shot.png"
+    command = [browser, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
+               f"--user-data-dir={tmp_path / 'profile'}", f"--screenshot={shot}", "--window-size=1280,2000",
+               report.html.resolve().as_uri()]  # fmt: skip
+    result = subprocess.run(command, capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert shot.is_file(), (result.returncode, result.stderr[-2000:])
+    import matplotlib.image
+
+    image = matplotlib.image.imread(shot)
+    assert image.shape[:2] == (2000, 1280)
+    assert float(image[..., :3].std()) > 0.05  # not a blank page
 
 
 @pytest.mark.slow

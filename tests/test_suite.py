@@ -56,8 +56,10 @@ def test_each_table_sweeps_exactly_its_rows(table):
     params = dict(cfg.hydra.sweeper.params)
     assert params == {group: ",".join(rows)}
     assert cfg.group == table and str(cfg.hydra.mode) == "RunMode.MULTIRUN"
-    for row in rows:  # every row composes
-        compose_cfg(overrides=[f"ablation={table}", f"{group}={row}"])
+    for row in rows:  # every row composes, and selects its checkpoints on a key its heads log
+        cfg = compose_cfg(overrides=[f"ablation={table}", f"{group}={row}"])
+        heads = getattr(cfg.model.network.heads, "name", cfg.model.network.heads)
+        assert cfg.monitor.startswith("val/image/" if heads == "lut" else "val/up/"), (row, cfg.monitor)
 
 
 def test_table6_rows_switch_what_the_table_says():
@@ -386,3 +388,99 @@ def test_real_data_configs(shared_dir, tmp_path):
     assert not {Path(f).stem for f in train.files} & {Path(f).stem for f in val.files}  # never train on dev
     first = train[0]["upright"]
     assert torch.equal(train[0]["upright"], first) and 0 in train.cache
+
+
+def wandb_offline_runs(root: Path) -> list[dict]:
+    """The run records of W&B offline runs under ``root``, read from their ``run-*.wandb`` files (the
+    record log: a 7-byte header, 32 KiB blocks of records with a 7-byte (crc, length, type) header each)."""
+    import struct
+
+    from wandb.proto import wandb_internal_pb2 as pb
+
+    runs = []
+    for path in sorted(root.glob("*/wandb/offline-run-*/run-*.wandb")):
+        data, pos, block, pending, records = path.read_bytes(), 7, 32768, b"", []
+        while pos + 7 <= len(data):
+            if block - pos % block < 7:  # a block's tail too short for a header is padding
+                pos += block - pos % block
+                continue
+            _, length, kind = struct.unpack("<IHB", data[pos : pos + 7])
+            chunk, pos = data[pos + 7 : pos + 7 + length], pos + 7 + length
+            if kind == 1:
+                records.append(chunk)
+            elif kind in (2, 3):
+                pending = chunk if kind == 2 else pending + chunk
+            elif kind == 4:
+                records.append(pending + chunk)
+        for raw in records:
+            record = pb.Record()
+            record.ParseFromString(raw)
+            if record.WhichOneof("record_type") == "run":
+                config = {item.key: json.loads(item.value_json) for item in record.run.config.update}
+                runs.append({"name": record.run.display_name, "group": record.run.run_group,
+                             "job_type": record.run.job_type, "tags": list(record.run.tags), "config": config,
+                             "dir": path.parents[2]})  # fmt: skip
+                break
+    return runs
+
+
+@pytest.mark.slow
+def test_an_offline_wandb_multirun_names_each_row_and_logs_each_line_once(tmp_path):
+    pytest.importorskip("wandb")
+    command = [sys.executable, str(ROOT / "train.py"), "-m", "ablation=table7", "debug=limit", "logger=wandb",
+               f"hydra.sweep.dir={tmp_path}"]  # fmt: skip
+    env = {**os.environ, "WANDB_MODE": "offline", "WANDB_SILENT": "true"}
+    result = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=tmp_path, env=env)
+    assert result.returncode == 0, result.stderr[-3000:]
+    runs = wandb_offline_runs(tmp_path)
+    assert sorted(r["name"] for r in runs) == ["table7/angle", "table7/joint", "table7/lut"]
+    revision = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+    for run in runs:
+        assert run["group"] == "table7" and run["job_type"] == "train" and "table7" in run["tags"]
+        info = run["config"]["run"]
+        assert info["choices"]["ablation"] == "table7" and info["choices"]["task"] == run["name"].split("/")[1]
+        assert info["seed"] == 100 and (not revision or info["git_revision"].startswith(revision))
+        assert run["config"]["model"]["network"]["heads"] == info["choices"]["task"]
+        assert (run["dir"] / "plots" / "accuracy.png").is_file() or info["choices"]["task"] == "lut"
+        job_log = next(run["dir"].glob("*.log")).read_text()
+        assert job_log.count("GPU available") == 1  # every job logs its own lines, once
+        assert "LPIPS term of the perceptual loss skipped" in job_log  # warn-once messages in every job
+    console = result.stdout + result.stderr
+    assert console.count("GPU available") == 3  # one per job, not twice (Lightning's handler + Hydra's)
+
+
+@pytest.mark.parametrize("table", sorted(TABLES))
+def test_each_wandb_sweep_expands_to_the_rows_of_its_hydra_table(table):
+    import itertools
+
+    import yaml
+
+    spec = yaml.safe_load((ROOT / "sweeps" / f"{table}.yaml").read_text())
+    assert spec["program"] == "train.py" and spec["method"] == "grid" and "${args_no_hyphens}" in spec["command"]
+    fixed = [a for a in spec["command"] if not a.startswith("${")]
+    names, grids = zip(*((k, v["values"]) for k, v in spec["parameters"].items()), strict=True)
+
+    def job(overrides):  # a job's config, without the logger (the sweep logs online to W&B)
+        cfg = compose_cfg(overrides=overrides, hydra_cfg=True)
+        mode = str(cfg.hydra.mode)
+        container = OmegaConf.to_container(cfg, resolve=False)
+        container.pop("hydra"), container.pop("logger")
+        return mode, container
+
+    agent = []
+    for point in itertools.product(*grids):  # what `wandb agent` runs: the command with k=v per parameter
+        mode, config = job([*fixed, *(f"{k}={v}" for k, v in zip(names, point, strict=True))])
+        assert mode == "RunMode.RUN"  # one job per agent run
+        agent.append(config)
+    key, rows = TABLES[table]
+    hydra_rows = [job([f"ablation={table}", f"{key}={row}"])[1] for row in rows]
+    assert len(agent) == len(rows) and all(config in hydra_rows for config in agent)
+    assert all(config in agent for config in hydra_rows)
+
+
+def test_run_directories_do_not_depend_on_the_working_directory(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    cfg = compose_cfg(hydra_cfg=True)
+    for node in ("run", "sweep"):
+        path = Path(OmegaConf.select(cfg, f"hydra.{node}.dir"))
+        assert path.resolve().is_relative_to((ROOT / "outputs").resolve())

@@ -1,9 +1,9 @@
 # @package hydra
 # Unique run directories (microseconds), one sub-directory per multirun job.
 run:
-  dir: outputs/${task_name}/runs/${now:%Y-%m-%d_%H-%M-%S-%f}
+  dir: ${paths.log_dir}/${task_name}/runs/${now:%Y-%m-%d_%H-%M-%S-%f}
 sweep:
-  dir: outputs/${task_name}/multiruns/${now:%Y-%m-%d_%H-%M-%S-%f}
+  dir: ${paths.log_dir}/${task_name}/multiruns/${now:%Y-%m-%d_%H-%M-%S-%f}
   subdir: ${hydra.job.num}
 job:
   chdir: false

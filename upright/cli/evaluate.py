@@ -7,7 +7,14 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from upright.cli.train import instantiate_dict, numeric_metrics, prepare_run_dir, print_metrics, recorded
+from upright.cli.train import (
+    fresh_job_logging,
+    instantiate_loggers,
+    numeric_metrics,
+    prepare_run_dir,
+    print_metrics,
+    recorded,
+)
 from upright.lit import plain
 
 log = logging.getLogger(__name__)
@@ -47,7 +54,8 @@ def run(cfg: DictConfig) -> dict[str, float]:
     if method_cfg is None and cfg.get("ckpt_path") is None:
         raise ValueError("eval.py needs ckpt_path=PATH (a checkpoint written by train.py) or method=network|vp|hybrid")
     L.seed_everything(cfg.seed, workers=True)
-    output_dir = prepare_run_dir(cfg)
+    fresh_job_logging()
+    output_dir = prepare_run_dir(cfg, job_type="eval")
     if method_cfg is None:
         model = load_system(cfg.ckpt_path, metrics=plain(cfg.get("metrics") or {}))
         expected = model.hparams.network.get("img_height")
@@ -67,7 +75,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
         is_training_free = config.get("_target_") == "upright.methods.LineMethod"
         model = MethodSystem(build_method(config, checkpoint=None if is_training_free else checkpoint))
     data = instantiate(cfg.data, manifest_dir=str(output_dir), train=None, val=None)
-    loggers = instantiate_dict(cfg.get("logger"))
+    loggers = instantiate_loggers(cfg, output_dir)
     trainer = instantiate(cfg.trainer, logger=loggers or False, callbacks=[])
     metrics: dict[str, float] = {}
     with recorded(output_dir, loggers, metrics):

@@ -32,12 +32,51 @@ def git_revision() -> str:
         return "unknown"
 
 
-def prepare_run_dir(cfg: DictConfig) -> Path:
-    """Create the run directory and record what makes the run reproducible: config, seed, git revision."""
+def _hydra_config() -> Any | None:
+    from hydra.core.hydra_config import HydraConfig
+
+    return HydraConfig.get() if HydraConfig.initialized() else None
+
+
+def run_identity(cfg: DictConfig, hydra_cfg: Any | None = None, job_type: str = "train") -> dict[str, Any]:
+    """Who a job is, for its run directory and its W&B run: ``name``, ``group``, ``row``, ``job_type``, the
+    chosen option of every config group (``choices``), ``overrides``, ``seed`` and ``git_revision``.
+
+    In a table's multirun (``ablation=…``) the row is the value of each swept key (``branches=full`` → ``full``)
+    and the name ``<table>/<row>`` (e.g. ``table7/lut``); otherwise the name is ``task_name``.
+    """
+    choices: dict[str, str] = {}
+    overrides: list[str] = []
+    row = None
+    if hydra_cfg is not None:
+        raw = OmegaConf.to_container(hydra_cfg.runtime.choices, resolve=True) if hydra_cfg.runtime.choices else {}
+        choices = {str(k): str(v) for k, v in raw.items() if not str(k).startswith("hydra/") and v is not None}
+        overrides = [str(o) for o in hydra_cfg.overrides.task]
+        params = dict((hydra_cfg.sweeper.get("params") or {}) if hydra_cfg.get("sweeper") else {})
+        given = dict(o.lstrip("+~").split("=", 1) for o in overrides if "=" in o)
+        values = [given[k] for k in params if k in given]
+        if values and choices.get("ablation"):
+            row = "-".join(v.replace("/", "_") for v in values)
+    group = str(cfg.get("group") or cfg.get("task_name") or "run")
+    return {
+        "name": f"{group}/{row}" if row else str(cfg.get("task_name") or group),
+        "group": group,
+        "row": row,
+        "job_type": job_type,
+        "choices": choices,
+        "overrides": overrides,
+        "seed": cfg.get("seed"),
+        "git_revision": git_revision(),
+    }
+
+
+def prepare_run_dir(cfg: DictConfig, job_type: str = "train") -> Path:
+    """Create the run directory and record what makes the run reproducible: ``config.yaml`` (resolved) and
+    ``run.json`` (:func:`run_identity`: name, chosen group options, overrides, seed, git revision)."""
     output_dir = Path(cfg.paths.output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
     (output_dir / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
-    info = {"git_revision": git_revision(), "seed": cfg.get("seed"), "task_name": cfg.get("task_name")}
+    info = {"task_name": cfg.get("task_name"), **run_identity(cfg, _hydra_config(), job_type)}
     (output_dir / "run.json").write_text(json.dumps(info, indent=2))
     # W&B writes only inside the run directory.
     for key in ("WANDB_DIR", "WANDB_CACHE_DIR", "WANDB_CONFIG_DIR", "WANDB_DATA_DIR", "WANDB_ARTIFACT_DIR"):
@@ -53,6 +92,76 @@ def instantiate_dict(node: DictConfig | None) -> list[Any]:
     if not node:
         return []
     return [instantiate(value) for value in node.values() if isinstance(value, Mapping) and "_target_" in value]
+
+
+def instantiate_loggers(cfg: DictConfig, output_dir: Path) -> list[Any]:
+    """The loggers of ``cfg.logger``; a W&B logger is named, typed and given the whole run's config (the
+    resolved config plus ``run.json``: chosen group options, overrides, seed, git revision) so that a
+    dashboard can group, filter and compare the jobs of a table."""
+    from hydra.utils import instantiate
+
+    loggers = []
+    for value in (cfg.get("logger") or {}).values():
+        if not (isinstance(value, Mapping) and "_target_" in value):
+            continue
+        if str(value["_target_"]).endswith("WandbLogger"):
+            info = json.loads((output_dir / "run.json").read_text())
+            config = {**OmegaConf.to_container(cfg, resolve=True), "run": info}
+            kwargs = {"job_type": info["job_type"], "config": config}
+            if not value.get("name"):
+                kwargs["name"] = info["name"]
+            # partial: `config` must reach wandb.init as data, not be instantiated (it holds _target_ keys)
+            loggers.append(instantiate(value, _partial_=True)(**kwargs))
+        else:
+            loggers.append(instantiate(value))
+    return loggers
+
+
+def log_report_media(loggers: list[Any], output_dir: Path) -> None:
+    """Give each W&B run the report's plots of its own job (accuracy curve, error per tilt bin) as images."""
+    wandb = [logger for logger in loggers if hasattr(logger, "log_image")]
+    if not wandb or not (output_dir / "predictions_test.csv").is_file():
+        return
+    from upright.report.jobs import read_job
+    from upright.report.plots import Curve, accuracy_plot, box_plot
+
+    job = read_job(output_dir)
+    if job.predictions is None or not len(job.predictions):
+        return
+    plots = output_dir / "plots"
+    images = {
+        "test/accuracy": accuracy_plot(plots / "accuracy.png", [Curve(job, job.path.name)]),
+        "test/error_per_tilt": box_plot(plots / "error_per_tilt.png", job.predictions, job.path.name),
+    }
+    for logger in wandb:
+        for key, path in images.items():
+            logger.log_image(key=key, images=[str(path)])
+
+
+def fresh_job_logging() -> None:
+    """Each job of a multirun logs like a job of its own: every Lightning line once, every warn-once message
+    again in each job's log.
+
+    Lightning puts its own stderr handler on the ``lightning`` loggers, which Hydra's console handler on the
+    root logger repeats; where the root logger has handlers (a Hydra job) the Lightning ones are dropped, so
+    lines reach the console and the job's log file once each.
+    """
+    import warnings
+
+    from upright.data import datasets
+    from upright.metrics._warnings import reset_warnings
+
+    if logging.getLogger().handlers:
+        for name in ("lightning", "lightning.pytorch", "lightning.fabric"):
+            lightning_log = logging.getLogger(name)
+            for handler in list(lightning_log.handlers):
+                if type(handler) is logging.StreamHandler:
+                    lightning_log.removeHandler(handler)
+            lightning_log.propagate = True
+    reset_warnings()
+    datasets.reset_reported()
+    with warnings.catch_warnings():  # leaving it invalidates the "shown once" registries of `warnings`
+        pass
 
 
 def numeric_metrics(metrics: Mapping[str, Any]) -> dict[str, float]:
@@ -188,12 +297,13 @@ def run(cfg: DictConfig) -> dict[str, float]:
     from hydra.utils import instantiate
 
     check_monitor(cfg.get("monitor"))
+    fresh_job_logging()
     L.seed_everything(cfg.seed, workers=True)
     output_dir = prepare_run_dir(cfg)
     data = instantiate(cfg.data, manifest_dir=str(output_dir))
     model = instantiate(cfg.model)
     callbacks = instantiate_dict(cfg.get("callbacks"))
-    loggers = instantiate_dict(cfg.get("logger"))
+    loggers = instantiate_loggers(cfg, output_dir)
     trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
     metrics: dict[str, float] = {}
     with recorded(output_dir, loggers, metrics):
@@ -207,6 +317,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
             log.info("testing %s", ckpt or "the final weights")
             for result in trainer.test(model, datamodule=data, ckpt_path=ckpt):
                 metrics.update(numeric_metrics(result))
+            log_report_media(loggers, output_dir)
     if cfg.get("print_metrics", True):
         print_metrics(metrics)
     return metrics

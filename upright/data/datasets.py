@@ -26,6 +26,11 @@ log = logging.getLogger(__name__)
 _REPORTED: set[str] = set()
 
 
+def reset_reported() -> None:
+    """Forget which skipped files were reported (each job of a multirun reports its own)."""
+    _REPORTED.clear()
+
+
 def _report_once(message: str, key: str) -> None:
     if key not in _REPORTED:
         _REPORTED.add(key)

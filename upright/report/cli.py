@@ -1,8 +1,11 @@
 """``upright report MULTIRUN_DIR [--out DIR]``: paper-layout tables (Markdown + CSV) and plots of a multirun.
 
 Writes ``<out>/report.md``, one ``<out>/<group>.csv`` per ablation group, ``<out>/accuracy.png`` (accuracy vs
-threshold of every job) and ``<out>/box_<job>.png`` (error per 10° tilt bin) for each job with
-``predictions_test.csv``. ``out`` defaults to ``MULTIRUN_DIR/report``.
+threshold of every job), ``<out>/box_<job>.png`` (error per 10° tilt bin) for each job with
+``predictions_test.csv`` and ``<out>/index.html``: one self-contained page (no server, no network; plots
+embedded) with the same tables, the plots, a status table of the jobs linking to their files, and the training
+curves of every job from its ``csv/metrics.csv`` (:mod:`upright.report.html`). ``out`` defaults to
+``MULTIRUN_DIR/report``.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ class Report:
     plots: list[Path] = field(default_factory=list)
     run: Multirun | None = None
     tables: dict[str, list[T.Table]] = field(default_factory=dict)
+    html: Path | None = None
 
 
 def _safe(name: str) -> str:
@@ -167,6 +171,9 @@ def build_report(multirun_dir: str | Path, out: str | Path | None = None, plots:
         lines += plot_lines
     lines += _jobs_section(run, out, _job_labels(groups))
     report.markdown.write_text("\n".join(lines))
+    from upright.report.html import write_html  # it imports this module
+
+    report.html = write_html(report, out, generated=now, curves=plots)
     return report
 
 
@@ -188,7 +195,7 @@ def run(args: argparse.Namespace) -> int:
     assert report.run is not None
     counts = Counter(j.status for j in report.run.jobs)
     print(f"wrote {report.markdown}")
-    for path in [*report.csvs, *report.plots]:
+    for path in [*report.csvs, *report.plots, *([report.html] if report.html else [])]:
         print(f"      {path}")
     print("jobs: " + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())))
     return 0
