@@ -16,7 +16,7 @@ from upright.losses import PRESETS, UprightLoss, chord_loss, unit_sphere_loss
 from upright.metrics._warnings import reset_warnings
 from upright.metrics.lpips import LPIPS, VGG_CHANNELS, VGG_SLICES
 
-CONF = Path(__file__).resolve().parents[1] / "conf" / "loss"
+CONF = Path(__file__).resolve().parents[1] / "conf"
 H, W = 16, 32
 
 
@@ -221,10 +221,19 @@ def test_bad_options_raise():
 
 
 @pytest.mark.parametrize("preset", ["paper", "official"])
-def test_yaml_presets_match_and_build(preset):
-    # conf/loss/*.yaml hold the plain keyword arguments the LightningModule stores and builds the loss from.
-    cfg = OmegaConf.load(CONF / f"{preset}.yaml")
-    args = OmegaConf.to_container(cfg)
+def test_the_loss_group_is_built_from_the_presets(preset):
+    # loss=<preset> is registered from PRESETS (the one source): the composed model.loss holds its plain
+    # keyword arguments, and the LightningModule builds the same loss from them.
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    from upright.config import register_configs
+
+    register_configs()
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose(config_name="train", overrides=[f"loss={preset}", "experiment=m3d_imp"])
+    args = OmegaConf.to_container(cfg.model.loss, enum_to_str=True)
     assert {k: args[k] for k in PRESETS[preset]} == PRESETS[preset]
-    loss = UprightLoss(**args)
-    assert loss.config == UprightLoss.from_preset(preset).config
+    assert UprightLoss(**args).config == UprightLoss.from_preset(preset).config
+    assert UprightLoss().config == UprightLoss.from_preset("official").config  # the default is the code's

@@ -484,3 +484,29 @@ def test_run_directories_do_not_depend_on_the_working_directory(tmp_path, monkey
     for node in ("run", "sweep"):
         path = Path(OmegaConf.select(cfg, f"hydra.{node}.dir"))
         assert path.resolve().is_relative_to((ROOT / "outputs").resolve())
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("+model.network.nonexistent=1", "model.network: unknown key nonexistent"),
+        ("+model.loss.alhpa=2", "model.loss: unknown key alhpa .*did you mean alpha"),
+        ("+trainer.max_step=5", "trainer: unknown key max_step .*did you mean max_steps"),
+        ("+data.batch_sise=3", "data: unknown key batch_sise .*did you mean batch_size"),
+        ("+data.augmentation.yaww=true", "data.augmentation: unknown key yaww .*did you mean yaw"),
+    ],
+)
+def test_unknown_keys_fail_before_any_work_naming_the_valid_ones(override, message):
+    from upright.config import check_config
+
+    with pytest.raises(ValueError, match=message):
+        check_config(compose_cfg(overrides=[override]))
+
+
+def test_every_shipped_config_passes_the_key_check():
+    from upright.config import check_config
+
+    for group in ("experiment", "data", "debug", "trainer", "model"):
+        for option in sorted(p.stem for p in (CONF / group).glob("*.yaml")):
+            check_config(compose_cfg(overrides=[f"{group}={option}"]))
+    check_config(compose_cfg("eval", overrides=["method=hybrid"]))

@@ -18,7 +18,8 @@ with ``D`` = L1 (paper) or MSE (released) and all L1/MSE terms means over their 
 head (``angle_loss="chord"``) the SmoothL1 term is replaced by the chord ``mean_b ‖û_b − u_b‖`` between the
 (normalised) predicted and the GT up vectors ``u = R(p, r)·ẑ``.
 
-Presets (:data:`PRESETS`; Hydra: ``conf/loss/paper.yaml``, ``conf/loss/official.yaml``):
+Presets (:data:`PRESETS`, the one source of the loss defaults: ``UprightLoss()`` is ``official``, the typed
+schema ``upright.config.LossSchema`` and the Hydra group ``loss=paper|official`` are built from it):
 
 * ``paper`` — as written: L1 LUT, ``norm_l2`` unit term (Eq. 14: an L2 between ‖v‖ and 1), α = β = 1,
   γ = 10, λ = 1, τ = 10, image L1 once, every term differentiable (PSNR too).
@@ -95,6 +96,10 @@ PRESETS: dict[str, dict[str, Any]] = {
         "psnr_grad": False,
     },
 }
+
+
+#: The defaults of :class:`UprightLoss` (and of the typed schema): the released code's loss.
+_DEFAULT = PRESETS["official"]
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -181,6 +186,8 @@ class UprightLoss(nn.Module):
     Terms of an absent head are absent. A term whose ``*_grad`` switch is off is computed under
     ``torch.no_grad()``: its value is in the dict (and in ``total``) but it contributes no gradient.
 
+    The defaults are the ``official`` preset (:data:`PRESETS`).
+
     Args:
         alpha, beta, gamma: weights of the angle, LUT and perceptual groups (Eq. 16).
         lpips_weight: λ of Eq. 15.
@@ -204,23 +211,23 @@ class UprightLoss(nn.Module):
 
     def __init__(
         self,
-        alpha: float = 1.0,
-        beta: float = 1.0,
-        gamma: float = 10.0,
-        lpips_weight: float = 1.0,
-        tau: float = 10.0,
-        angle_loss: AngleLoss = "smooth_l1",
-        smooth_l1_beta: float = 1.0,
-        angle_image_weight: float = 1.0,
-        lut_loss: LutLoss = "l1",
-        lut_weight: float = 1.0,
-        lut_image_weight: float = 1.0,
-        unit_sphere: UnitSphere = "norm_l2",
-        unit_weight: float = 1.0,
-        unit_sphere_grad: bool = True,
-        lut_image_grad: bool = True,
-        lpips_grad: bool = True,
-        psnr_grad: bool = True,
+        alpha: float = _DEFAULT["alpha"],
+        beta: float = _DEFAULT["beta"],
+        gamma: float = _DEFAULT["gamma"],
+        lpips_weight: float = _DEFAULT["lpips_weight"],
+        tau: float = _DEFAULT["tau"],
+        angle_loss: AngleLoss = _DEFAULT["angle_loss"],
+        smooth_l1_beta: float = _DEFAULT["smooth_l1_beta"],
+        angle_image_weight: float = _DEFAULT["angle_image_weight"],
+        lut_loss: LutLoss = _DEFAULT["lut_loss"],
+        lut_weight: float = _DEFAULT["lut_weight"],
+        lut_image_weight: float = _DEFAULT["lut_image_weight"],
+        unit_sphere: UnitSphere = _DEFAULT["unit_sphere"],
+        unit_weight: float = _DEFAULT["unit_weight"],
+        unit_sphere_grad: bool = _DEFAULT["unit_sphere_grad"],
+        lut_image_grad: bool = _DEFAULT["lut_image_grad"],
+        lpips_grad: bool = _DEFAULT["lpips_grad"],
+        psnr_grad: bool = _DEFAULT["psnr_grad"],
         lpips_path: str | None = None,
         lpips_vgg_path: str | None = None,
         lpips_lin_path: str | None = None,

@@ -1,19 +1,6 @@
-# A micro model for tests and debugging.
-# Network switches: model.network.* (typed: upright/config.py); the loss: loss/ group -> model.loss.
-_target_: upright.lit.UprightSystem
-_recursive_: false      # the system builds network, loss and optimiser from plain data itself
+# A micro model for tests and debugging: the small system (model/small.yaml) with the tiny preset.
+defaults:
+  - small
+  - _self_
 network:
   preset: tiny
-  img_height: ${data.height}
-optimizer:
-  _target_: torch.optim.Adam
-  lr: 1e-3
-scheduler: null
-scheduler_interval: epoch
-metrics:
-  fid_weights: null     # local pytorch-fid Inception weights (pt_inception-2015-12-05-*.pth); null = FID skipped
-  lpips_path: null      # local LPIPS (VGG, v0.1) weights; null = LPIPS skipped
-  nrmse_normalise: gt   # gt (ours, IM3) | pred (the released MATLAB NRMSE_NMAE.m)
-  decimals: null        # 2 = round predictions like AnglePerfomanceTest.m
-sample_every_n_val_steps: 50
-num_samples: 4

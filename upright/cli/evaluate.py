@@ -50,6 +50,9 @@ def run(cfg: DictConfig) -> dict[str, float]:
     import lightning as L
     from hydra.utils import instantiate
 
+    from upright.config import check_config
+
+    check_config(cfg)
     method_cfg = cfg.get("method")
     if method_cfg is None and cfg.get("ckpt_path") is None:
         raise ValueError("eval.py needs ckpt_path=PATH (a checkpoint written by train.py) or method=network|vp|hybrid")

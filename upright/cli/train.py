@@ -296,6 +296,9 @@ def run(cfg: DictConfig) -> dict[str, float]:
     import lightning as L
     from hydra.utils import instantiate
 
+    from upright.config import check_config
+
+    check_config(cfg)
     check_monitor(cfg.get("monitor"))
     fresh_job_logging()
     L.seed_everything(cfg.seed, workers=True)
