@@ -30,7 +30,7 @@ from upright.data import (
 from upright.data.corruptions import gaussian_noise, mosaic_occlusion
 from upright.data.io import PanoramaError
 from upright.data.official import OFFICIAL_PI, official_sphere_grid
-from upright.geometry import erp_to_cube, tilt, upright_lut
+from upright.geometry import tilt, upright_lut
 
 
 def to_uint8(image: torch.Tensor) -> np.ndarray:
@@ -264,17 +264,49 @@ def make_batch(n: int = 3, h: int = 32) -> dict:
     return {"upright": upright, "angles": angles, "index": torch.arange(n), "source": ["a"] * n}
 
 
-def test_batch_transform_outputs_and_consistency():
-    batch = make_batch()
+# Independent references, in numpy: the conventions written out, and an analytic scene whose tilted image
+# is known in closed form (channel c at direction d: 0.5 + 0.4·(a_c·d)).
+SCENE = np.array([[0.8, -0.4, 0.45], [-0.3, 0.9, 0.3], [0.5, 0.5, -0.7]])
+
+
+def numpy_rotation(p: float, r: float) -> np.ndarray:
+    p, r = np.radians(p), np.radians(r)
+    ry = np.array([[np.cos(p), 0, np.sin(p)], [0, 1, 0], [-np.sin(p), 0, np.cos(p)]])
+    rx = np.array([[1, 0, 0], [0, np.cos(r), -np.sin(r)], [0, np.sin(r), np.cos(r)]])
+    return ry @ rx
+
+
+def numpy_directions(h: int, w: int) -> np.ndarray:
+    lat = np.pi / 2 - (np.arange(h) + 0.5) / h * np.pi
+    lon = (np.arange(w) + 0.5) / w * 2 * np.pi - np.pi
+    lat, lon = np.meshgrid(lat, lon, indexing="ij")
+    return np.stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)], -1)
+
+
+def scene(d: np.ndarray) -> np.ndarray:
+    return 0.5 + 0.4 * np.moveaxis(d @ SCENE.T, -1, 0)  # 3×...
+
+
+def test_batch_transform_against_closed_form_references():
+    h, w = 32, 64
+    d = numpy_directions(h, w)
+    angles = np.array([[10.0, -20.0], [-70.0, 5.0], [45.0, 80.0]])
+    upright = torch.tensor(np.stack([scene(d)] * 3), dtype=torch.float32)
+    batch = {"upright": upright, "angles": torch.tensor(angles, dtype=torch.float32), "source": ["a"] * 3}
     out = BatchTransform()(batch)
-    upright = batch["upright"].float() / 255
-    assert out["erp"].shape == (3, 3, 32, 64) and out["cube"].shape == (3, 6, 3, 16, 16)
-    assert out["lut"].shape == (3, 3, 32, 64) and out["angles"].shape == (3, 2)
+    assert out["erp"].shape == (3, 3, h, w) and out["cube"].shape == (3, 6, 3, h // 2, h // 2)
+    assert out["lut"].shape == (3, 3, h, w) and out["angles"].shape == (3, 2) and out["source"] == ["a"] * 3
     torch.testing.assert_close(out["upright"], upright)
-    torch.testing.assert_close(out["erp"], tilt(upright, batch["angles"][:, 0], batch["angles"][:, 1]))
-    torch.testing.assert_close(out["cube"], erp_to_cube(out["erp"], 16))
-    torch.testing.assert_close(out["lut"], upright_lut(batch["angles"][:, 0], batch["angles"][:, 1], 32, 64))
-    assert out["source"] == ["a"] * 3
+    for k, (p, r) in enumerate(angles):
+        rot = numpy_rotation(p, r)
+        # tilted(d′) = upright(Rᵀ·d′); the scene is linear in d, so bilinear sampling errs only by its curvature
+        np.testing.assert_allclose(out["erp"][k].numpy(), scene(d @ rot), atol=0.02)
+        np.testing.assert_allclose(out["lut"][k].numpy(), (d @ rot.T).transpose(2, 0, 1), atol=1e-5)  # R·d
+        # cube faces F (+x) and U (+z): their centre pixels look along those axes of the tilted camera
+        c = h // 4  # the four centre pixels of an h/2-wide face
+        centres = out["cube"][k, :, :, c - 1 : c + 1, c - 1 : c + 1].mean((-1, -2)).numpy()  # 6×3
+        np.testing.assert_allclose(centres[0], scene(np.array([1.0, 0, 0]) @ rot), atol=0.03)
+        np.testing.assert_allclose(centres[4], scene(np.array([0, 0, 1.0]) @ rot), atol=0.03)
 
 
 def test_training_augmentation_changes_upright_not_labels():

@@ -8,10 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-import torch.nn.functional as F
 from omegaconf import OmegaConf
 
-from upright.geometry import correct, tilt, upright_lut
 from upright.losses import PRESETS, UprightLoss, chord_loss, unit_sphere_loss
 from upright.metrics._warnings import reset_warnings
 from upright.metrics.lpips import LPIPS, VGG_CHANNELS, VGG_SLICES
@@ -20,18 +18,55 @@ CONF = Path(__file__).resolve().parents[1] / "conf"
 H, W = 16, 32
 
 
+# An analytic scene, written out in numpy so that the batch does not come from the functions under test:
+# channel c of the upright panorama at direction d is f_c(d) = 0.5 + 0.3·(a_c·d) + 0.1·(b_c·d)².
+SCENE_A = np.array([[0.6, -0.3, 0.7], [-0.2, 0.9, 0.1], [0.4, 0.4, -0.8]])
+SCENE_B = np.array([[0.1, 0.8, -0.5], [0.7, 0.0, 0.6], [-0.6, 0.5, 0.3]])
+
+
+def scene(d: np.ndarray) -> np.ndarray:
+    """f(d) for unit directions ``...×3`` → ``3×...`` channels."""
+    d = d / np.linalg.norm(d, axis=-1, keepdims=True)
+    return np.stack([0.5 + 0.3 * (d @ a) + 0.1 * (d @ b) ** 2 for a, b in zip(SCENE_A, SCENE_B, strict=True)])
+
+
+def numpy_rotation(p: float, r: float) -> np.ndarray:
+    p, r = np.radians(p), np.radians(r)
+    ry = np.array([[np.cos(p), 0, np.sin(p)], [0, 1, 0], [-np.sin(p), 0, np.cos(p)]])
+    rx = np.array([[1, 0, 0], [0, np.cos(r), -np.sin(r)], [0, np.sin(r), np.cos(r)]])
+    return ry @ rx
+
+
+def numpy_directions(h: int = H, w: int = W) -> np.ndarray:
+    lat = np.pi / 2 - (np.arange(h) + 0.5) / h * np.pi
+    lon = (np.arange(w) + 0.5) / w * 2 * np.pi - np.pi
+    lat, lon = np.meshgrid(lat, lon, indexing="ij")
+    return np.stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)], -1)  # h×w×3
+
+
 def make_batch(seed: int = 0, b: int = 2) -> dict[str, torch.Tensor]:
-    """A consistent batch: the GT upright image is exactly the angle-corrected tilted image."""
-    g = torch.Generator().manual_seed(seed)
-    scene = F.interpolate(torch.rand(b, 3, 4, 8, generator=g), size=(H, W), mode="bilinear", align_corners=False)
-    angles = (torch.rand(b, 2, generator=g) * 2 - 1) * 40
-    erp = tilt(scene, angles[:, 0], angles[:, 1])
-    return {
-        "erp": erp,
-        "upright": correct(erp, angles[:, 0], angles[:, 1]),
-        "lut": upright_lut(angles[:, 0], angles[:, 1], H, W),
-        "angles": angles,
-    }
+    """Tilted and upright images of the analytic scene, GT LUT R·d and angles, all from the numpy formulas."""
+    rng = np.random.default_rng(seed)
+    angles = rng.uniform(-40, 40, (b, 2))
+    d = numpy_directions()
+    erp, upright, lut = [], [], []
+    for p, r in angles:
+        rot = numpy_rotation(p, r)
+        erp.append(scene(d @ rot))  # tilted(d′) = upright(Rᵀ·d′): row vectors, d′ @ R = (Rᵀ d′)ᵀ
+        upright.append(scene(d))
+        lut.append((d @ rot.T).transpose(2, 0, 1))  # R·d
+    as_tensor = lambda x: torch.tensor(np.stack(x), dtype=torch.float32)  # noqa: E731
+    return {"erp": as_tensor(erp), "upright": as_tensor(upright), "lut": as_tensor(lut),
+            "angles": torch.tensor(angles, dtype=torch.float32)}  # fmt: skip
+
+
+def numpy_lut_image(batch: dict[str, torch.Tensor], lut: torch.Tensor) -> np.ndarray:
+    """sample(tilted, V̂) in closed form: the tilted image at direction v is f(Rᵀ·v)."""
+    out = []
+    for k, (p, r) in enumerate(batch["angles"].double().numpy()):
+        v = lut[k].detach().double().numpy().transpose(1, 2, 0)  # h×w×3
+        out.append(scene(v @ numpy_rotation(p, r)))
+    return np.stack(out)
 
 
 def perturbed_outputs(batch, seed=1, angle_noise=2.0, lut_noise=0.05):
@@ -58,11 +93,16 @@ def test_zero_at_ground_truth(preset):
     batch = make_batch()
     loss = UprightLoss.from_preset(preset)
     out = loss({"angles": batch["angles"].clone(), "lut": batch["lut"].clone()}, batch)
-    for key in ("angle_reg", "angle_image", "angle", "lut_dist", "lut_unit", "lut_image", "lut"):
-        assert out[key].item() == pytest.approx(0.0, abs=1e-5), key
-    # the only non-zero part is τ/PSNR at the PSNR cap of identical images (100 dB)
-    assert out["psnr"].item() == pytest.approx(100.0)
-    assert out["total"].item() == pytest.approx(loss.gamma * loss.tau / 100.0, abs=1e-4)
+    for key in ("angle_reg", "lut_dist", "lut_unit"):
+        assert out[key].item() == pytest.approx(0.0, abs=1e-6), key
+    # the image terms resample the tilted image: zero up to the bilinear error on this smooth scene, which a
+    # convention slip (a transposed rotation, a shifted longitude) would turn into tens of percent
+    for key in ("angle_image", "lut_image"):
+        assert out[key].item() < 3e-3, key
+    assert out["psnr"].item() > 45.0
+    assert out["total"].item() == pytest.approx(
+        out["angle"].item() + loss.beta * out["lut"].item() + loss.gamma * loss.tau / out["psnr"].item(), rel=1e-5
+    )
 
 
 def test_term_values_match_numpy():
@@ -80,13 +120,18 @@ def test_term_values_match_numpy():
         n2 = (v**2).sum(1)
         unit = ((np.sqrt(n2) - 1) ** 2).mean() if preset == "paper" else np.abs(n2 - 1).mean()
         assert out["lut_unit"].item() == pytest.approx(unit, rel=1e-4)
+        sampled, upright = numpy_lut_image(batch, outputs["lut"]), batch["upright"].double().numpy()
+        image = np.abs(sampled - upright).mean()  # bilinear sampling of a smooth scene: within 1e-3
+        assert out["lut_image"].item() == pytest.approx(image, abs=1e-3)
+        psnr = 10 * np.log10(1 / ((sampled - upright) ** 2).mean())
+        assert out["psnr"].item() == pytest.approx(psnr, abs=0.2)
         c = loss.config
-        want_lut = c["lut_weight"] * dist + c["lut_image_weight"] * out["lut_image"].item() + unit
-        assert out["lut"].item() == pytest.approx(want_lut, rel=1e-5)
-        want_per = c["tau"] / out["psnr"].item()
-        assert out["perceptual"].item() == pytest.approx(want_per, rel=1e-6)
+        want_lut = c["lut_weight"] * dist + c["lut_image_weight"] * image + unit
+        assert out["lut"].item() == pytest.approx(want_lut, abs=3e-3)
+        want_per = c["tau"] / psnr
+        assert out["perceptual"].item() == pytest.approx(want_per, rel=1e-2)
         want_total = c["alpha"] * out["angle"].item() + c["beta"] * want_lut + c["gamma"] * want_per
-        assert out["total"].item() == pytest.approx(want_total, rel=1e-5)
+        assert out["total"].item() == pytest.approx(want_total, rel=2e-2)
 
 
 def test_gradient_reaches_angles_through_corrected_image():
