@@ -72,10 +72,11 @@ def test_recovers_rooms_under_45_degrees(index: int, pitch: float, roll: float) 
 
 
 @pytest.mark.parametrize("index, pitch, roll", [(0, 12.0, -20.0), (1, -25.0, 5.0), (2, 30.0, 30.0), (3, -5.0, 40.0)])
-def test_sparse_scene_declined_or_accurate(index: int, pitch: float, roll: float) -> None:
+def test_sparse_scene_is_declined(index: int, pitch: float, roll: float) -> None:
+    # A feature-sparse field has too few straight lines: the method must say so rather than guess (these
+    # scenes were measured to be declined; a change that answers them must show it answers them right).
     result = estimate_up(_tilted(index, "sparse", pitch, roll))
-    if result is not None:
-        assert _error(result.pitch, result.roll, (pitch, roll)) < 5.0, f"confidently wrong ({result.confidence:.2f})"
+    assert result is None, f"answered a sparse scene: {result}"
 
 
 @pytest.mark.parametrize("value", [0.0, 0.5, 1.0])
@@ -98,13 +99,14 @@ def test_accepts_any_height_and_layout() -> None:
         estimate_up(np.zeros((100, 150, 3), np.uint8))
 
 
-def test_hybrid_no_worse_than_a_noisy_prior() -> None:
+def test_hybrid_improves_a_noisy_prior_with_evidence_and_keeps_it_without() -> None:
     rng = np.random.default_rng(0)
-    prior_errors, hybrid_errors = [], []
     for index, kind in [(0, "indoor"), (1, "indoor"), (2, "outdoor"), (3, "outdoor"), (0, "sparse"), (5, "indoor")]:
         gt = tuple(float(a) for a in rng.uniform(-40.0, 40.0, 2))
         prior = (gt[0] + rng.normal(0.0, 3.0), gt[1] + rng.normal(0.0, 3.0))
         hybrid = refine_with_prior(_tilted(index, kind, *gt), *prior)
-        prior_errors.append(_error(*prior, gt))
-        hybrid_errors.append(_error(hybrid.pitch, hybrid.roll, gt))
-    assert np.median(hybrid_errors) <= np.median(prior_errors)
+        prior_error, error = _error(*prior, gt), _error(hybrid.pitch, hybrid.roll, gt)
+        if kind == "sparse":  # no lines: the prior is kept, unchanged
+            assert hybrid.fallback and error == pytest.approx(prior_error, abs=1e-6)
+        else:  # lines or a horizon: used, and far better than the prior (1.5–4.3° off here)
+            assert not hybrid.fallback and error < min(1.0, 0.5 * prior_error), (kind, index, error, prior_error)

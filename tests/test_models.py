@@ -11,7 +11,7 @@ import torch
 from conftest import smooth_panorama
 from torch import nn
 
-from upright.geometry import cube_to_erp, erp_directions, erp_to_cube, rotation_matrix, up_vector, upright_lut
+from upright.geometry import cube_to_erp, erp_directions, erp_to_cube, rotation_matrix, upright_lut
 from upright.models import PRESETS, build_network, count_macs, count_params_thop_style
 from upright.models.alignment import ExplicitAlignment, ImplicitAlignment
 from upright.models.blocks import ChannelAttention, HighFrequencyEnhance, LayerNorm, LonPad, conv3x3
@@ -288,14 +288,19 @@ def test_implicit_alignment_follows_the_image_height() -> None:
 
 @pytest.mark.parametrize(("pitch", "roll"), [(0.0, 0.0), (30.0, -20.0), (-75.0, 60.0), (89.0, -89.0)])
 def test_up_vector_head_converts_to_pitch_roll(pitch: float, roll: float) -> None:
+    # The reference is Eq. 17 written out in numpy: u = Ry(p)·Rx(r)·ẑ = (sin p cos r, −sin r, cos p cos r).
+    p, r = np.radians(pitch), np.radians(roll)
+    ry = np.array([[np.cos(p), 0, np.sin(p)], [0, 1, 0], [-np.sin(p), 0, np.cos(p)]])
+    rx = np.array([[1, 0, 0], [0, np.cos(r), -np.sin(r)], [0, np.sin(r), np.cos(r)]])
+    up = (ry @ rx)[:, 2]
+    np.testing.assert_allclose(up, [np.sin(p) * np.cos(r), -np.sin(r), np.cos(p) * np.cos(r)], atol=1e-12)
     head = UpVectorHead(4, pool="avg")
     with torch.no_grad():
         head.fc.weight.zero_()
-        head.fc.bias.copy_(3.0 * up_vector(pitch, roll))  # any positive norm
+        head.fc.bias.copy_(torch.tensor(3.0 * up))  # any positive norm
     out = head(Features(maps=[], angle=torch.randn(2, 4, 2, 4)))
     torch.testing.assert_close(out["angles"], torch.tensor([[pitch, roll]] * 2), atol=1e-3, rtol=0)
-    torch.testing.assert_close(out["up"], up_vector(pitch, roll).expand(2, 3))
-    torch.testing.assert_close(rotation_matrix(out["angles"][:, 0], out["angles"][:, 1])[..., :, 2], out["up"])
+    torch.testing.assert_close(out["up"], torch.tensor(up, dtype=torch.float32).expand(2, 3))
 
 
 def test_heads_start_near_upright() -> None:

@@ -332,7 +332,15 @@ def test_eval_training_free_and_hybrid_methods_on_the_same_tilts(trained_run, tm
     hybrid = evaluate(
         into(compose_cfg("eval", overrides=[*base, "method=hybrid", f"ckpt_path={ckpt}"]), tmp_path / "h")
     )
-    assert 0.0 <= vp["test/coverage"] <= 1.0 and hybrid["test/coverage"] == 1.0 and "test/fallback" in hybrid
+    # the aggregated keys against the per-sample rows (counted here, not by the metric code)
+    rows = {name: list(csv.DictReader((tmp_path / name / "estimates_test.csv").open())) for name in ("vp", "h")}
+    answered = [r["evidence"] != "declined" for r in rows["vp"]]
+    assert len(rows["vp"]) == len(rows["h"]) == 3
+    assert vp["test/coverage"] == pytest.approx(np.mean(answered))
+    assert hybrid["test/coverage"] == 1.0  # the hybrid always answers: with lines, or its prior
+    assert hybrid["test/fallback"] == pytest.approx(np.mean([r["evidence"] == "prior" for r in rows["h"]]))
+    errors = [float(r["up_error"]) for r in rows["h"]]
+    assert hybrid["test/up/median"] == pytest.approx(np.median(errors), abs=1e-3)
     assert (tmp_path / "vp" / "tilts_test.csv").read_text() == (tmp_path / "h" / "tilts_test.csv").read_text()
     assert "test/up/median" in vp and (tmp_path / "vp" / "estimates_test.csv").is_file()  # over all samples
     assert vp["test/up/acc@5"] <= vp["test/coverage"] + 1e-6  # a declined sample is a miss
