@@ -203,8 +203,9 @@ def test_lpips_term_from_path_and_missing_warning(tmp_path, caplog):
     outputs = perturbed_outputs(batch)
     out = loss(outputs, batch)
     assert out["lpips"].item() > 0 and out["lpips"].requires_grad
-    want = out["lpips"].item() + loss.tau / out["psnr"].item()
-    assert out["perceptual"].item() == pytest.approx(want, rel=1e-6)
+    sampled, upright = numpy_lut_image(batch, outputs["lut"]), batch["upright"].double().numpy()
+    psnr = 10 * np.log10(1 / ((sampled - upright) ** 2).mean())  # closed-form reference
+    assert out["perceptual"].item() == pytest.approx(out["lpips"].item() + loss.tau / psnr, rel=1e-2)
 
 
 def test_angle_only_and_lut_only_outputs():
