@@ -5,9 +5,9 @@
 # The tiny preset at 64×128 with both heads, trained on the embedded synthetic scenes + every trainable real
 # panorama (data=real_mix) for a fixed step budget and seed, over ±90° tilts; validated and tested on held-out
 # synthetic scenes (200 / 1,000, seeded tilts), where the ground truth is exact and rows are told apart.
-# Beyond the paper, and the reason the joint model learns at this scale: the LUT head's output is a rotation
-# per column frame (model.network.lut_output=column_rotation); with the paper's direct output
-# (lut_output=direct) the LUT image stays at the identity baseline (docs/ablations.md).
+# Beyond the paper: the LUT head's output is a rotation per column frame (model.network.lut_output=
+# column_rotation), which circular convolutions can produce; the paper's direct output must encode absolute
+# longitude and learns slowly, and only with the ViT branch (full network: 16.3 vs 19.0 dB; docs/ablations.md).
 defaults:
   - override /data: real_mix
   - override /data/eval: synthetic

@@ -16,7 +16,8 @@ Output (``output``):
   ``lut = from_column_frames(a · cos lat + b · sin lat)``, started at ``a = x̂, b = ẑ`` (the identity LUT).
   A rigid tilt is then a map that is constant down each column and moves with a yaw of the image, which
   circular-padded convolutions can produce; the direct output must instead encode the absolute longitude
-  of every pixel, which they cannot see, and stays at the identity LUT's quality (docs/ablations.md).
+  of every pixel, which they cannot see (only the ViT branch's learned token positions carry it), so it
+  learns slowly with the ViT and not at all without it (docs/ablations.md).
 """
 
 from __future__ import annotations

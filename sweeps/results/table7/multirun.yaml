@@ -1,0 +1,379 @@
+hydra:
+  run:
+    dir: ${paths.log_dir}/${task_name}/runs/${now:%Y-%m-%d_%H-%M-%S-%f}
+  sweep:
+    dir: /work/runs/tables/table7
+    subdir: ${hydra.job.num}
+  launcher:
+    _target_: hydra._internal.core_plugins.basic_launcher.BasicLauncher
+  sweeper:
+    _target_: hydra._internal.core_plugins.basic_sweeper.BasicSweeper
+    max_batch_size: null
+    params:
+      task: angle,lut,joint
+  help:
+    app_name: ${hydra.job.name}
+    header: '${hydra.help.app_name} is powered by Hydra.
+
+      '
+    footer: 'Powered by Hydra (https://hydra.cc)
+
+      Use --hydra-help to view Hydra specific help
+
+      '
+    template: '${hydra.help.header}
+
+      == Configuration groups ==
+
+      Compose your configuration from those groups (group=option)
+
+
+      $APP_CONFIG_GROUPS
+
+
+      == Config ==
+
+      Override anything in the config (foo.bar=value)
+
+
+      $CONFIG
+
+
+      ${hydra.help.footer}
+
+      '
+  hydra_help:
+    template: 'Hydra (${hydra.runtime.version})
+
+      See https://hydra.cc for more info.
+
+
+      == Flags ==
+
+      $FLAGS_HELP
+
+
+      == Configuration groups ==
+
+      Compose your configuration from those groups (For example, append hydra/job_logging=disabled
+      to command line)
+
+
+      $HYDRA_CONFIG_GROUPS
+
+
+      Use ''--cfg hydra'' to Show the Hydra config.
+
+      '
+    hydra_help: ???
+  hydra_logging:
+    version: 1
+    formatters:
+      simple:
+        format: '[%(asctime)s][HYDRA] %(message)s'
+    handlers:
+      console:
+        class: logging.StreamHandler
+        formatter: simple
+        stream: ext://sys.stdout
+    root:
+      level: INFO
+      handlers:
+      - console
+    loggers:
+      logging_example:
+        level: DEBUG
+    disable_existing_loggers: false
+  job_logging:
+    version: 1
+    formatters:
+      simple:
+        format: '[%(asctime)s][%(name)s][%(levelname)s] - %(message)s'
+    handlers:
+      console:
+        class: logging.StreamHandler
+        formatter: simple
+        stream: ext://sys.stdout
+      file:
+        class: logging.FileHandler
+        formatter: simple
+        filename: ${hydra.runtime.output_dir}/${task_name}.log
+    root:
+      level: INFO
+      handlers:
+      - console
+      - file
+    disable_existing_loggers: false
+  env: {}
+  mode: MULTIRUN
+  searchpath: []
+  callbacks: {}
+  output_subdir: .hydra
+  overrides:
+    hydra:
+    - hydra.sweep.dir=/work/runs/tables/table7
+    task:
+    - ablation=table7
+    - experiment=cpu_tables
+  job:
+    name: train
+    chdir: false
+    override_dirname: ablation=table7,experiment=cpu_tables
+    id: ???
+    num: ???
+    config_name: train
+    env_set: {}
+    env_copy: []
+    config:
+      override_dirname:
+        kv_sep: '='
+        item_sep: ','
+        exclude_keys: []
+  runtime:
+    version: 1.3.8
+    version_base: '1.3'
+    cwd: /work/main
+    config_sources:
+    - path: hydra.conf
+      schema: pkg
+      provider: hydra
+    - path: /work/main/conf
+      schema: file
+      provider: main
+    - path: ''
+      schema: structured
+      provider: schema
+    output_dir: ???
+    choices:
+      local: default
+      debug: null
+      ablation: table7
+      experiment: cpu_tables
+      corruption: none
+      hydra: default
+      launcher: local
+      callbacks: default
+      logger: csv
+      trainer: cpu
+      loss: official
+      task: joint
+      branches: full
+      alignment: imp
+      model: tiny
+      tilts: r90
+      data: real_mix
+      data/eval: synthetic
+      paths: default
+      hydra/env: default
+      hydra/callbacks: null
+      hydra/job_logging: default
+      hydra/hydra_logging: default
+      hydra/hydra_help: default
+      hydra/help: default
+      hydra/sweeper: basic
+      hydra/launcher: basic
+      hydra/output: default
+  verbose: false
+model:
+  _target_: upright.lit.UprightSystem
+  _recursive_: false
+  network:
+    preset: tiny
+    variant: null
+    encoder: dual
+    heads: joint
+    alignment: imp
+    img_height: ${data.height}
+    circular_padding: stage1
+    hfm: true
+    channel_attention: true
+    ca_ratio: null
+    lut_output: column_rotation
+    imp_shared_projection: null
+    angle_head: up
+    angle_pool: flatten
+    vit_mlp_dim: null
+    erp_imagenet_norm: null
+    cube_imagenet_norm: null
+    ls_init: null
+    pretrained_path: null
+    convnext_depths: null
+    convnext_dims: null
+    vit_dim: null
+    vit_depth: null
+    vit_heads: null
+    vit_dim_head: null
+    vit_taps: null
+  loss:
+    alpha: 1.0
+    beta: 10.0
+    gamma: 10.0
+    lpips_weight: 1.0
+    tau: 10.0
+    angle_loss: chord
+    smooth_l1_beta: 1.0
+    angle_image_weight: 1.0
+    lut_loss: mse
+    lut_weight: 1.0
+    lut_image_weight: 2.0
+    unit_sphere: squared_norm
+    unit_weight: 1.0
+    unit_sphere_grad: false
+    lut_image_grad: false
+    lpips_grad: false
+    psnr_grad: false
+    lpips_path: null
+    lpips_vgg_path: null
+    lpips_lin_path: null
+    psnr_floor: 1.0
+  optimizer:
+    _target_: torch.optim.AdamW
+    lr: 0.002
+    weight_decay: 0.05
+  scheduler: null
+  scheduler_interval: epoch
+  metrics:
+    fid_weights: null
+    lpips_path: null
+    nrmse_normalise: gt
+    decimals: null
+  sample_every_n_val_steps: 50
+  num_samples: 4
+paths:
+  root_dir: ${oc.env:PROJECT_ROOT,.}
+  data_dir: ${paths.root_dir}/data
+  log_dir: ${paths.root_dir}/outputs
+  output_dir: ${hydra:runtime.output_dir}
+data:
+  val:
+    _target_: upright.data.SyntheticPanoramas
+    _partial_: true
+    length: 200
+    seed: 1000
+    kind: null
+    cache: true
+  test:
+    _target_: upright.data.SyntheticPanoramas
+    _partial_: true
+    length: 1000
+    seed: 2000
+    kind: null
+    cache: true
+  _target_: upright.data.PanoramaDataModule
+  height: 64
+  batch_size: 16
+  eval_batch_size: 50
+  num_workers: 0
+  pin_memory: false
+  val_seed: 1
+  test_seed: 2
+  tilt: ${tilts}
+  eval_tilt: null
+  augmentation:
+    yaw: true
+    flip: 0.5
+    brightness: 0.2
+    contrast: 0.2
+    saturation: 0.3
+  artefacts:
+    probability: 0.3
+  corruption: ${corruption}
+  source:
+    real_train: ${paths.root_dir}/../shared/data/real_panoramas_train
+    real_train2: ${paths.root_dir}/../shared/data/real_panoramas_train2
+    dev_root: ${paths.root_dir}/../shared/data/real_panoramas
+  train:
+    _target_: upright.data.MixedPanoramas
+    _partial_: true
+    parts:
+      synthetic:
+        _target_: upright.data.SyntheticPanoramas
+        _partial_: true
+        length: 4000
+        seed: 0
+        kind: null
+      real_train:
+        _target_: upright.data.FolderPanoramas
+        _partial_: true
+        root: ${data.source.real_train}
+        cache: true
+      real_train2:
+        _target_: upright.data.FolderPanoramas
+        _partial_: true
+        root: ${data.source.real_train2}
+        cache: true
+    repeats:
+      synthetic: 1
+      real_train: 20
+      real_train2: 20
+tilts:
+  max_pitch: 90
+  max_roll: 90
+  integer: false
+monitor: val/up/median
+monitor_mode: min
+trainer:
+  _target_: lightning.Trainer
+  default_root_dir: ${paths.output_dir}
+  accelerator: cpu
+  devices: 1
+  precision: 32-true
+  max_epochs: -1
+  max_time: null
+  check_val_every_n_epoch: 1
+  log_every_n_steps: 20
+  deterministic: false
+  gradient_clip_val: null
+  enable_model_summary: true
+  num_sanity_val_steps: 0
+  max_steps: 2000
+logger:
+  csv:
+    _target_: lightning.pytorch.loggers.CSVLogger
+    save_dir: ${paths.output_dir}
+    name: csv
+    version: ''
+callbacks:
+  model_checkpoint:
+    _target_: lightning.pytorch.callbacks.ModelCheckpoint
+    dirpath: ${paths.output_dir}/checkpoints
+    filename: best
+    monitor: ${monitor}
+    mode: ${monitor_mode}
+    save_last: false
+    save_top_k: 1
+    auto_insert_metric_name: false
+  last_checkpoint:
+    _target_: lightning.pytorch.callbacks.ModelCheckpoint
+    dirpath: ${paths.output_dir}/checkpoints
+    filename: last
+    monitor: null
+    save_top_k: 1
+    save_on_train_epoch_end: false
+    enable_version_counter: false
+  progress_bar:
+    _target_: lightning.pytorch.callbacks.RichProgressBar
+  lr_monitor:
+    _target_: lightning.pytorch.callbacks.LearningRateMonitor
+    logging_interval: epoch
+  elapsed_time:
+    _target_: upright.callbacks.ElapsedTime
+  cosine_to_end:
+    _target_: upright.callbacks.CosineToEnd
+    warmup: 0.03
+    min_lr_ratio: 0.01
+corruption:
+  noise_std: 0.0
+  mosaic_size: 0
+  mosaic_block: 10
+  stage: tilted
+  seed: 0
+task_name: cpu_tables
+tags:
+- table7
+group: table7
+seed: 100
+train: true
+test: true
+ckpt_path: null
+print_metrics: true
