@@ -142,6 +142,7 @@ def test_correct_any_resolution_and_bands():
 
 def test_erp_to_cube_matches_py360convert():
     import py360convert  # the reference is part of the dev install (pyproject [dev]): never skipped
+
     image = smooth_panorama(64, 128)
     ours = erp_to_cube(image, 32)
     assert ours.shape == (1, 6, 3, 32, 32)
