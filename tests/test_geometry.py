@@ -247,3 +247,18 @@ def test_column_frames_against_a_numpy_reference():
     torch.testing.assert_close(from_column_frames(local[None])[0], d)
     with pytest.raises(ValueError, match="B×3×h×w"):
         from_column_frames(torch.zeros(3, h, w))
+
+
+def test_directions_first_made_in_inference_mode_still_train():
+    # Lightning validates (under torch.inference_mode) before it trains: the cached directions made then
+    # must not end up in a later autograd graph.
+    h, w = 6, 12
+    with torch.inference_mode():
+        upright_lut(torch.zeros(1), torch.zeros(1), h, w)
+        correct(torch.rand(1, 3, h, w), 0.0, 0.0)
+        column_directions(h, w)
+    angle = torch.zeros(1, requires_grad=True)
+    (upright_lut(angle, angle, h, w).sum() + correct(torch.rand(1, 3, h, w), angle, angle).sum()).backward()
+    local = torch.rand(1, 3, h, w, requires_grad=True)
+    (from_column_frames(local * column_directions(h, w)).sum()).backward()
+    assert angle.grad is not None and local.grad is not None

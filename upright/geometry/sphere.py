@@ -28,23 +28,44 @@ def _row_directions(h: int, w: int, row0: int, row1: int, device: torch.device, 
 
     The trigonometry is float64 on the 1-D axes; only the outer products are materialised, in ``dtype``.
     """
-    i = torch.arange(row0, row1, device=device, dtype=torch.float64)
-    j = torch.arange(w, device=device, dtype=torch.float64)
-    lat = math.pi / 2 - (i + 0.5) / h * math.pi  # rows
-    lon = (j + 0.5) / w * (2 * math.pi) - math.pi  # columns
+    lat = _latitudes(h, row0, row1, device)
+    lon = _longitudes(w, device)
     cos_lat, sin_lat = torch.cos(lat).to(dtype)[:, None], torch.sin(lat).to(dtype)[:, None]
     cos_lon, sin_lon = torch.cos(lon).to(dtype)[None, :], torch.sin(lon).to(dtype)[None, :]
     return torch.stack([cos_lat * cos_lon, cos_lat * sin_lon, sin_lat.expand(-1, w)], -1)
 
 
+def _latitudes(h: int, row0: int, row1: int, device: torch.device) -> Tensor:
+    """Latitude of rows [row0, row1) of an h-row ERP (float64): the one place of the row convention."""
+    i = torch.arange(row0, row1, device=device, dtype=torch.float64)
+    return math.pi / 2 - (i + 0.5) / h * math.pi
+
+
+def _longitudes(w: int, device: torch.device) -> Tensor:
+    """Longitude of the w columns of an ERP (float64): the one place of the column convention."""
+    j = torch.arange(w, device=device, dtype=torch.float64)
+    return (j + 0.5) / w * (2 * math.pi) - math.pi
+
+
+# The direction caches are keyed by inference mode too: a tensor made under torch.inference_mode (Lightning's
+# validation and test loops, Corrector) cannot be saved for backward by a later training step.
 @functools.lru_cache(maxsize=32)
-def _cached_directions(h: int, w: int, device: torch.device, dtype: torch.dtype) -> Tensor:
+def _directions(h: int, w: int, device: torch.device, dtype: torch.dtype, inference: bool) -> Tensor:
     return _row_directions(h, w, 0, h, device, dtype)
 
 
 @functools.lru_cache(maxsize=32)
+def _directions_cf(h: int, w: int, device: torch.device, dtype: torch.dtype, inference: bool) -> Tensor:
+    return _directions(h, w, device, dtype, inference).permute(2, 0, 1).reshape(3, h * w).contiguous()
+
+
+def _cached_directions(h: int, w: int, device: torch.device, dtype: torch.dtype) -> Tensor:
+    return _directions(h, w, device, dtype, torch.is_inference_mode_enabled())
+
+
 def _cached_directions_cf(h: int, w: int, device: torch.device, dtype: torch.dtype) -> Tensor:
-    return _cached_directions(h, w, device, dtype).permute(2, 0, 1).reshape(3, h * w).contiguous()
+    """The ERP directions channel-first, ``3×h·w`` (cached per size, device, dtype and inference mode)."""
+    return _directions_cf(h, w, device, dtype, torch.is_inference_mode_enabled())
 
 
 def erp_directions(
@@ -60,7 +81,7 @@ def erp_directions(
 
 
 def _column_lon(w: int, device: torch.device, dtype: torch.dtype) -> tuple[Tensor, Tensor]:
-    lon = (torch.arange(w, device=device, dtype=torch.float64) + 0.5) / w * (2 * math.pi) - math.pi
+    lon = _longitudes(w, device)
     return torch.cos(lon).to(dtype), torch.sin(lon).to(dtype)
 
 
@@ -91,9 +112,17 @@ def to_column_frames(vectors: Tensor) -> Tensor:
 def column_directions(
     h: int, w: int, *, device: torch.device | str | None = None, dtype: torch.dtype = torch.float32
 ) -> Tensor:
-    """Pixel directions in their column's frame, ``3×h×w``: ``(cos lat_i, 0, sin lat_i)`` in every column."""
-    i = torch.arange(h, device=_device(device), dtype=torch.float64)
-    lat = math.pi / 2 - (i + 0.5) / h * math.pi
+    """Pixel directions in their column's frame, ``3×h×w``: ``(cos lat_i, 0, sin lat_i)`` in every column.
+
+    Cached per (h, w, device, dtype), like :func:`erp_directions` (the LUT decoder reads it every step):
+    treat the result as read-only.
+    """
+    return _column_directions(int(h), int(w), _device(device), dtype, torch.is_inference_mode_enabled())
+
+
+@functools.lru_cache(maxsize=32)
+def _column_directions(h: int, w: int, device: torch.device, dtype: torch.dtype, inference: bool) -> Tensor:
+    lat = _latitudes(h, 0, h, device)
     col = torch.stack([torch.cos(lat), torch.zeros_like(lat), torch.sin(lat)]).to(dtype)  # 3×h
     return col[:, :, None].expand(3, h, w).contiguous()
 
