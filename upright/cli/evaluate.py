@@ -68,15 +68,14 @@ def run(cfg: DictConfig) -> dict[str, float]:
                 f"set data.height={expected} (or score it with method=network, which resizes)"
             )
     else:
-        from upright.methods import build_method
+        from upright.methods import build_method, needs_network
         from upright.methods.system import MethodSystem
 
         checkpoint = cfg.get("ckpt_path")
         if checkpoint is not None and not Path(checkpoint).expanduser().is_file():
             raise FileNotFoundError(f"ckpt_path={checkpoint}: no such checkpoint file")
         config = plain(method_cfg)
-        is_training_free = config.get("_target_") == "upright.methods.LineMethod"
-        model = MethodSystem(build_method(config, checkpoint=None if is_training_free else checkpoint))
+        model = MethodSystem(build_method(config, checkpoint=checkpoint if needs_network(config) else None))
     data = instantiate(cfg.data, manifest_dir=str(output_dir), train=None, val=None)
     loggers = instantiate_loggers(cfg, output_dir)
     trainer = instantiate(cfg.trainer, logger=loggers or False, callbacks=[])

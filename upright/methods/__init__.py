@@ -37,6 +37,7 @@ __all__ = [
     "NetworkMethod",
     "build_method",
     "method_config",
+    "needs_network",
 ]
 
 METHOD_NAMES = ("network", "vp", "hybrid", "identity")
@@ -51,6 +52,11 @@ def method_config(name: str) -> dict[str, Any]:
         raise ValueError(f"method={name!r}: choose one of {METHOD_NAMES}")
     text = resources.files("upright.conf").joinpath("method", f"{name}.yaml").read_text()
     return OmegaConf.to_container(OmegaConf.create(text), resolve=True)
+
+
+def needs_network(config: Mapping[str, Any]) -> bool:
+    """Whether a method config holds a network (``network``, ``hybrid``); training-free ones take no checkpoint."""
+    return _network_node(dict(config)) is not None
 
 
 def _network_node(config: dict[str, Any]) -> dict[str, Any] | None:

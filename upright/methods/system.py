@@ -126,8 +126,7 @@ class MethodSystem(L.LightningModule):
                 writer = csv.writer(handle)
                 writer.writerow(ESTIMATE_FIELDS)
                 writer.writerows(self._rows)
-        for metric in (self.all_metrics, self.answered_metrics, self.image_metrics, self.seen, self.answered):
+        metrics = (self.all_metrics, self.answered_metrics, self.image_metrics)
+        for metric in (*metrics, self.seen, self.answered, self.fallbacks, self.confidence):
             metric.reset()
-        self.fallbacks.reset()
-        self.confidence.reset()
         self.log_dict({k: v.float() for k, v in values.items()}, sync_dist=False)
