@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import logging
 import math
+from dataclasses import replace
 
 import cv2
 import numpy as np
@@ -403,3 +404,28 @@ def test_yaw_and_flip_are_column_permutations():
         expected = torch.roll(images[k], int(shifts[k]), dims=-1)
         torch.testing.assert_close(out[k], expected.flip(-1) if flips[k] else expected)
     assert flips.any() and not flips.all()  # the seed exercises both branches
+
+
+def test_meridian_splice_takes_whole_columns_of_another_image_in_place():
+    from upright.data.corruptions import meridian_splice
+
+    images = torch.randint(0, 255, (5, 3, 4, 40), dtype=torch.uint8)
+    assert meridian_splice(images, 0.0) is images
+    out = meridian_splice(images, 1.0, (0.25, 0.5), torch.Generator().manual_seed(3))
+    for k in range(5):
+        same = (out[k] == images[k]).flatten(0, 1).all(0).numpy()  # per column
+        assert 10 <= int((~same).sum()) <= 20  # 25–50 % of the 40 columns replaced
+        # the replaced columns: one circular run, each the same column of ONE other image
+        assert int(np.count_nonzero(np.diff(np.r_[same, same[0]].astype(int)))) == 2
+        donors = [j for j in range(5) if j != k and out[k][..., ~same].equal(images[j][..., ~same])]
+        assert len(donors) == 1
+    # label-free: the tilted input is the spliced upright image tilted by the unchanged label
+    batch = make_batch()
+    batch["upright"] = torch.stack([torch.roll(image, 9 * k, dims=-1) for k, image in enumerate(batch["upright"])])
+    still = Augmentation(yaw=False, flip=0, brightness=0, contrast=0, saturation=0)
+    spliced = BatchTransform(augmentation=replace(still, splice=1.0))(batch, train=True)
+    torch.testing.assert_close(spliced["angles"], batch["angles"])
+    assert not spliced["upright"].equal(BatchTransform(augmentation=still)(batch, train=True)["upright"])
+    torch.testing.assert_close(
+        spliced["erp"], tilt(spliced["upright"], spliced["angles"][:, 0], spliced["angles"][:, 1])
+    )

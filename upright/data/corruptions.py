@@ -65,6 +65,36 @@ def yaw_and_flip(
     return out
 
 
+def meridian_splice(
+    images: Tensor,
+    probability: float,
+    width: tuple[float, float] = (0.15, 0.5),
+    generator: torch.Generator | None = None,
+) -> Tensor:
+    """Label-free mixing of UPRIGHT panoramas: with ``probability`` per image, a random span of longitudes
+    (a fraction of the width uniform in ``width``, circular) is replaced by the same columns of another image
+    of the batch.
+
+    Every column of an upright ERP image is one meridian of an upright camera, so a panorama assembled from
+    columns of upright panoramas is upright too: its lines, horizon and seams (vertical meridians) all agree
+    with the same gravity. Mixing real and synthetic samples this way puts real textures beside synthetic
+    structure and makes new real scenes from the few real panoramas. Any dtype (do it on uint8).
+    """
+    b, w = images.shape[0], images.shape[-1]
+    if probability <= 0 or b < 2:
+        return images
+    lo, hi = width
+    chosen = torch.rand(b, generator=generator) < probability
+    partner = (torch.arange(b) + torch.randint(1, b, (b,), generator=generator)) % b  # never itself
+    spans = (lo + (hi - lo) * torch.rand(b, generator=generator)).mul(w).round().long().clamp(1, w - 1)
+    starts = torch.randint(0, w, (b,), generator=generator)
+    out = images.clone()
+    for k in torch.nonzero(chosen).flatten().tolist():
+        columns = ((starts[k] + torch.arange(int(spans[k]))) % w).to(images.device)
+        out[k, ..., columns] = images[int(partner[k])][..., columns]
+    return out
+
+
 def photometric_jitter(
     images: Tensor,
     brightness: float,

@@ -11,7 +11,13 @@ import torch
 from torch import Tensor
 
 from upright.data.artefacts import CameraArtefacts
-from upright.data.corruptions import gaussian_noise, mosaic_occlusion, photometric_jitter, yaw_and_flip
+from upright.data.corruptions import (
+    gaussian_noise,
+    meridian_splice,
+    mosaic_occlusion,
+    photometric_jitter,
+    yaw_and_flip,
+)
 from upright.geometry import erp_to_cube, tilt, upright_lut
 
 
@@ -23,6 +29,9 @@ class Augmentation:
         yaw: random circular shift (rotation about the vertical axis).
         flip: probability of a horizontal mirror.
         brightness, contrast, saturation: photometric jitter amplitudes.
+        splice: probability that a random span of 15–50 % of the longitudes is replaced by the same columns
+            of another upright image of the batch (:func:`upright.data.corruptions.meridian_splice`; still
+            upright, so the label is unchanged).
     """
 
     yaw: bool = True
@@ -30,6 +39,7 @@ class Augmentation:
     brightness: float = 0.2
     contrast: float = 0.2
     saturation: float = 0.2
+    splice: float = 0.0
 
 
 @dataclass
@@ -112,6 +122,8 @@ class BatchTransform:
         a = self.augmentation
         if augment and (a.yaw or a.flip > 0):
             upright = yaw_and_flip(upright, a.yaw, a.flip)  # column permutations: cheapest on uint8
+        if augment and a.splice > 0:
+            upright = meridian_splice(upright, a.splice)
         fresh = upright is not batch["upright"] or upright.dtype == torch.uint8
         upright = to_float(upright)
         angles = batch["angles"].to(upright.device, torch.float32)
