@@ -406,19 +406,32 @@ def test_yaw_and_flip_are_column_permutations():
     assert flips.any() and not flips.all()  # the seed exercises both branches
 
 
-def test_meridian_splice_takes_whole_columns_of_another_image_in_place():
-    from upright.data.corruptions import meridian_splice
+def test_upright_splice_moves_whole_meridian_spans_or_polar_caps_in_place():
+    from upright.data.corruptions import upright_splice
 
-    images = torch.randint(0, 255, (5, 3, 4, 40), dtype=torch.uint8)
-    assert meridian_splice(images, 0.0) is images
-    out = meridian_splice(images, 1.0, (0.25, 0.5), torch.Generator().manual_seed(3))
-    for k in range(5):
-        same = (out[k] == images[k]).flatten(0, 1).all(0).numpy()  # per column
-        assert 10 <= int((~same).sum()) <= 20  # 25–50 % of the 40 columns replaced
-        # the replaced columns: one circular run, each the same column of ONE other image
-        assert int(np.count_nonzero(np.diff(np.r_[same, same[0]].astype(int)))) == 2
-        donors = [j for j in range(5) if j != k and out[k][..., ~same].equal(images[j][..., ~same])]
+    images = torch.randint(0, 255, (12, 3, 36, 72), dtype=torch.uint8)
+    assert upright_splice(images, 0.0) is images
+    out = upright_splice(images, 1.0, (0.25, 0.5), (10.0, 50.0), torch.Generator().manual_seed(3))
+    latitude = 90.0 - (np.arange(36) + 0.5) * 180.0 / 36  # row centres, numpy reference of the convention
+    kinds = set()
+    for k in range(12):
+        changed = out[k] != images[k]
+        columns, rows = changed.flatten(0, 1).any(0).numpy(), changed.transpose(0, 1).flatten(1).any(1).numpy()
+        if rows.all():  # a span of whole columns: one circular run of 25–50 % of the 72 columns
+            kinds.add("meridians")
+            assert 18 <= int(columns.sum()) <= 36
+            assert int(np.count_nonzero(np.diff(np.r_[columns, columns[0]].astype(int)))) == 2
+            region = (slice(None), slice(None), torch.from_numpy(columns))
+        else:  # a polar cap of whole rows beyond ±10–50° latitude
+            assert columns.all()
+            top = bool(rows[0])
+            kinds.add("top" if top else "bottom")
+            bound = np.abs(latitude[rows]).min()
+            assert 10.0 <= bound <= 52.5 and (rows == (latitude >= bound if top else latitude <= -bound)).all()
+            region = (slice(None), torch.from_numpy(rows), slice(None))
+        donors = [j for j in range(12) if j != k and out[k][region].equal(images[j][region])]
         assert len(donors) == 1
+    assert kinds == {"meridians", "top", "bottom"}  # the seed exercises every kind
     # label-free: the tilted input is the spliced upright image tilted by the unchanged label
     batch = make_batch()
     batch["upright"] = torch.stack([torch.roll(image, 9 * k, dims=-1) for k, image in enumerate(batch["upright"])])

@@ -17,7 +17,7 @@ augmentation:
   brightness: 0.2
   contrast: 0.2
   saturation: 0.2
-  splice: 0.0           # P(a span of longitudes comes from another upright sample of the batch)
+  splice: 0.0           # P(longitudes or a polar cap come from another upright sample)
 corruption: ${corruption}
 source:
   root: ???             # data.source.root=/path/to/panoramas

@@ -21,7 +21,7 @@ augmentation:
   brightness: 0.2
   contrast: 0.2
   saturation: 0.3
-  splice: 0.0           # P(a span of longitudes comes from another upright sample of the batch)
+  splice: 0.0           # P(longitudes or a polar cap come from another upright sample)
 artefacts:              # upright.data.artefacts.CameraArtefacts, on the tilted training image
   probability: 0.3
 corruption: ${corruption}

@@ -15,7 +15,7 @@ augmentation:
   brightness: 0.0
   contrast: 0.0
   saturation: 0.0
-  splice: 0.0           # P(a span of longitudes comes from another upright sample of the batch)
+  splice: 0.0           # P(longitudes or a polar cap come from another upright sample)
 source:
   list_dir: ???         # folder with train_label.txt, val_label.txt, test_label.txt
   mode: regenerate      # regenerate | precomputed

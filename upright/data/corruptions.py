@@ -6,9 +6,13 @@ All act on float image batches B×3×H×W in [0, 1] and draw their randomness fr
 
 from __future__ import annotations
 
+import math
+
 import torch
 import torch.nn.functional as F
 from torch import Tensor
+
+from upright.geometry import erp_directions
 
 
 def gaussian_noise(images: Tensor, std: float, generator: torch.Generator | None = None) -> Tensor:
@@ -65,33 +69,46 @@ def yaw_and_flip(
     return out
 
 
-def meridian_splice(
+def upright_splice(
     images: Tensor,
     probability: float,
     width: tuple[float, float] = (0.15, 0.5),
+    latitude_deg: tuple[float, float] = (10.0, 50.0),
     generator: torch.Generator | None = None,
 ) -> Tensor:
-    """Label-free mixing of UPRIGHT panoramas: with ``probability`` per image, a random span of longitudes
-    (a fraction of the width uniform in ``width``, circular) is replaced by the same columns of another image
-    of the batch.
+    """Label-free mixing of UPRIGHT panoramas: with ``probability`` per image, one region is replaced by the
+    same pixels of another image of the batch; the region is, with equal odds, a span of longitudes (a fraction
+    of the width uniform in ``width``, circular) or a polar cap (above latitude φ or below −φ, φ uniform in
+    ``latitude_deg``).
 
-    Every column of an upright ERP image is one meridian of an upright camera, so a panorama assembled from
-    columns of upright panoramas is upright too: its lines, horizon and seams (vertical meridians) all agree
-    with the same gravity. Mixing real and synthetic samples this way puts real textures beside synthetic
-    structure and makes new real scenes from the few real panoramas. Any dtype (do it on uint8).
+    Every column of an upright ERP image is a meridian and every row a circle of constant elevation of an
+    upright camera, so a panorama assembled from such regions of upright panoramas is upright too: its lines,
+    horizon and seams (vertical meridians, horizontal latitude circles) all agree with the same gravity. Mixing
+    real and synthetic samples this way puts real skies, ground and textures beside synthetic structure and
+    makes new real scenes from the few real panoramas. Any dtype (do it on uint8).
     """
-    b, w = images.shape[0], images.shape[-1]
+    b, h, w = images.shape[0], images.shape[-2], images.shape[-1]
     if probability <= 0 or b < 2:
         return images
-    lo, hi = width
     chosen = torch.rand(b, generator=generator) < probability
     partner = (torch.arange(b) + torch.randint(1, b, (b,), generator=generator)) % b  # never itself
-    spans = (lo + (hi - lo) * torch.rand(b, generator=generator)).mul(w).round().long().clamp(1, w - 1)
+    caps = torch.rand(b, generator=generator) < 0.5
+    top = torch.rand(b, generator=generator) < 0.5
+    fraction = torch.rand(b, generator=generator)
     starts = torch.randint(0, w, (b,), generator=generator)
+    elevation = erp_directions(h, 1)[:, 0, 2]  # sin(latitude) of each row
     out = images.clone()
     for k in torch.nonzero(chosen).flatten().tolist():
-        columns = ((starts[k] + torch.arange(int(spans[k]))) % w).to(images.device)
-        out[k, ..., columns] = images[int(partner[k])][..., columns]
+        donor = images[int(partner[k])]
+        if caps[k]:
+            sin_phi = math.sin(math.radians(latitude_deg[0] + (latitude_deg[1] - latitude_deg[0]) * float(fraction[k])))
+            rows = elevation > sin_phi if top[k] else elevation < -sin_phi
+            rows = torch.nonzero(rows).flatten().to(images.device)
+            out[k, ..., rows, :] = donor[..., rows, :]
+        else:
+            span = min(max(round((width[0] + (width[1] - width[0]) * float(fraction[k])) * w), 1), w - 1)
+            columns = ((starts[k] + torch.arange(span)) % w).to(images.device)
+            out[k, ..., columns] = donor[..., columns]
     return out
 
 

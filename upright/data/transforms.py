@@ -13,9 +13,9 @@ from torch import Tensor
 from upright.data.artefacts import CameraArtefacts
 from upright.data.corruptions import (
     gaussian_noise,
-    meridian_splice,
     mosaic_occlusion,
     photometric_jitter,
+    upright_splice,
     yaw_and_flip,
 )
 from upright.geometry import erp_to_cube, tilt, upright_lut
@@ -29,9 +29,9 @@ class Augmentation:
         yaw: random circular shift (rotation about the vertical axis).
         flip: probability of a horizontal mirror.
         brightness, contrast, saturation: photometric jitter amplitudes.
-        splice: probability that a random span of 15–50 % of the longitudes is replaced by the same columns
-            of another upright image of the batch (:func:`upright.data.corruptions.meridian_splice`; still
-            upright, so the label is unchanged).
+        splice: probability that a span of 15–50 % of the longitudes, or a polar cap beyond ±10–50° latitude,
+            is replaced by the same pixels of another upright image of the batch
+            (:func:`upright.data.corruptions.upright_splice`; still upright, so the label is unchanged).
     """
 
     yaw: bool = True
@@ -123,7 +123,7 @@ class BatchTransform:
         if augment and (a.yaw or a.flip > 0):
             upright = yaw_and_flip(upright, a.yaw, a.flip)  # column permutations: cheapest on uint8
         if augment and a.splice > 0:
-            upright = meridian_splice(upright, a.splice)
+            upright = upright_splice(upright, a.splice)
         fresh = upright is not batch["upright"] or upright.dtype == torch.uint8
         upright = to_float(upright)
         angles = batch["angles"].to(upright.device, torch.float32)
