@@ -110,3 +110,22 @@ def test_hybrid_improves_a_noisy_prior_with_evidence_and_keeps_it_without() -> N
             assert hybrid.fallback and error == pytest.approx(prior_error, abs=1e-6)
         else:  # lines or a horizon: used, and far better than the prior (1.5–4.3° off here)
             assert not hybrid.fallback and error < min(1.0, 0.5 * prior_error), (kind, index, error, prior_error)
+
+
+def test_weak_evidence_refines_the_prior_only_within_two_sigma() -> None:
+    from upright.classical.lines import Segments
+    from upright.classical.vp import _Candidate, choose_with_prior
+
+    none = Segments(*(np.zeros((0, 3)),) * 3, np.zeros(0), np.zeros(0, int))
+    prior = np.array([0.0, 0.0, 1.0])
+
+    def answer(angle_deg: float, strength: float, **config: float) -> float | None:
+        v = np.array([math.sin(math.radians(angle_deg)), 0.0, math.cos(math.radians(angle_deg))])
+        sky = _Candidate(v, "skyline", support=3.0, count=20, quality=strength)
+        result = choose_with_prior(none, prior, 3.0, 45.0, VPConfig(**config), [sky])
+        return None if result.fallback else math.degrees(math.acos(min(1.0, float(result.up @ prior))))
+
+    assert answer(5.0, 0.4) == pytest.approx(5.0, abs=1e-6)  # weak, inside 2σ = 6°: refines the prior
+    assert answer(8.0, 0.4) is None  # weak, outside 2σ (inside the 10° radius): the prior is kept
+    assert answer(8.0, 0.4, prior_weak_sigmas=math.inf) == pytest.approx(8.0, abs=1e-6)
+    assert answer(8.0, 0.8) == pytest.approx(8.0, abs=1e-6)  # strong evidence may overrule the prior

@@ -2,7 +2,8 @@
 # The shipped real-photo model (upright/weights/, see its MODEL_CARD.md): the main job's angle path (small
 # preset ConvNeXt + CP + HFM + CA, up-vector head, chord loss) trained on synthetic + every trainable real
 # panorama (data=real_mix) with camera artefacts, for a fixed step budget with a fixed seed, so that the
-# same command gives the same model on any machine. About 1–1½ hours on 2 CPU cores.
+# same command gives the same model on any machine. Input 128×256 (at 64×128 the network sees ~2.8° per pixel
+# and stays near 9° on real photos). About 1½ hours on 2 CPU cores.
 #   python train.py experiment=real_cpu
 defaults:
   - override /data: real_mix
@@ -11,7 +12,7 @@ defaults:
   - override /branches: convnext_cp_hfm_ca
   - override /trainer: cpu
 data:
-  height: 64
+  height: 128
   batch_size: 32
 model:
   network:
@@ -26,7 +27,7 @@ model:
   scheduler: null           # callbacks.cosine_to_end anneals over max_steps
 trainer:
   max_epochs: -1
-  max_steps: 18000
+  max_steps: 7200
   check_val_every_n_epoch: 5
 callbacks:
   cosine_to_end:

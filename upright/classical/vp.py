@@ -89,6 +89,10 @@ class VPConfig:
         prior_min_inliers, prior_min_support, prior_min_spread, prior_min_horizon_coverage: the lower bars of
             the hybrid (:func:`refine_with_prior`): a candidate that a prior already points at needs less
             evidence than one chosen from scratch.
+        prior_weak_strength, prior_weak_sigmas: in the hybrid, a candidate weaker than ``prior_weak_strength``
+            (line strength and frame support both under it) answers only within ``prior_weak_sigmas``·σ of the
+            prior (σ: the prior's expected error): weak evidence may refine a prior within the prior's own
+            uncertainty, not overrule it (``inf``: any candidate inside the acceptance radius may answer).
         seed: RNG seed of the RANSAC draws (the estimate is deterministic).
     """
 
@@ -113,6 +117,8 @@ class VPConfig:
     prior_min_support: float = 1.0
     prior_min_spread: float = 0.05
     prior_min_horizon_coverage: float = 0.3
+    prior_weak_strength: float = 0.5
+    prior_weak_sigmas: float = 2.0
     seed: int = 0
 
 
@@ -601,6 +607,9 @@ def choose_with_prior(
         # prior: its other axes lie 90° away, so within 45° of the prior it can only be the vertical.
         strong_frame = strength >= 0.5 and pair is not None and frame >= 0.5
         if theta > radius and not strong_frame:
+            continue
+        weak = strength < config.prior_weak_strength and frame < config.prior_weak_strength
+        if weak and theta > config.prior_weak_sigmas * sigma:
             continue
         score = (strength + frame) * math.exp(-0.5 * (theta / spread_deg) ** 2)
         if score > best_score:
