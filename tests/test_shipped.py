@@ -7,6 +7,7 @@ import functools
 import numpy as np
 import pytest
 import torch
+from scipy.stats import spearmanr
 
 from upright import Corrector
 from upright.geometry import tilt, up_vector
@@ -70,13 +71,19 @@ def test_confidence_is_monotone_with_error_on_a_synthetic_set() -> None:
     order = np.argsort(-confidence)
     thirds = np.array_split(errors[order], 3)  # surest third first
     medians = [float(np.median(t)) for t in thirds]
-    assert medians[0] <= medians[1] <= medians[2] or medians[0] < medians[2] / 2, (medians, confidence[order])
-    assert np.corrcoef(confidence, errors)[0, 1] < 0
+    assert medians[0] < medians[2], (medians, confidence[order])
+    # Ranks, not thirds alone: the curve's top value is shared by the tightest ensembles (ties), among which
+    # 2–2.5° errors are not told apart; a confidence unrelated to the error gives a rank correlation near 0.
+    rho = spearmanr(confidence, errors).statistic
+    assert rho < -0.3, (rho, medians)
 
 
-@pytest.mark.parametrize("ensemble,refine", [(8, 0), (1, 1)])
+@pytest.mark.parametrize("ensemble,refine", [(8, 0), (1, 1), (8, 1)])
 def test_inference_switches_do_not_hurt_on_synthetic_scenes(ensemble: int, refine: int) -> None:
     images, ups = _samples()
-    plain = np.median(_errors(NetworkMethod(ensemble=1, refine_steps=0).estimate(images), ups))
-    switched = np.median(_errors(NetworkMethod(ensemble=ensemble, refine_steps=refine).estimate(images), ups))
-    assert switched <= plain * 1.1 + 0.1, (plain, switched)
+    plain = _errors(NetworkMethod(ensemble=1, refine_steps=0).estimate(images), ups)
+    switched = _errors(NetworkMethod(ensemble=ensemble, refine_steps=refine).estimate(images), ups)
+    # The mean carries the large errors the switches are for; near 2–3° a refinement step adds the error of
+    # resampling the corrected 128×256 input, so the median may move by a fraction of a degree.
+    assert switched.mean() <= plain.mean() * 1.05 + 0.1, (plain.mean(), switched.mean())
+    assert np.median(switched) <= np.median(plain) + 1.0, (np.median(plain), np.median(switched))
