@@ -253,12 +253,14 @@ def test_skyline_recovers_the_tilt_of_an_open_landscape(index: int) -> None:
 class FixedPrior(Method):
     """A prior method that answers one up vector with a given confidence and σ."""
 
-    def __init__(self, up: np.ndarray, confidence: float, sigma: float) -> None:
-        self.up, self.confidence_value, self.sigma = up, confidence, sigma
+    def __init__(self, up: np.ndarray, confidence: float, sigma: float, extra: dict | None = None) -> None:
+        self.up, self.confidence_value, self.sigma, self.extra = up, confidence, sigma, extra or {}
 
     def estimate(self, images):
         return [
-            Estimate.from_up(self.up, confidence=self.confidence_value, sigma_deg=self.sigma, source="network")
+            Estimate.from_up(
+                self.up, confidence=self.confidence_value, sigma_deg=self.sigma, source="network", extra=self.extra
+            )
             for _ in images
         ]
 
@@ -274,3 +276,32 @@ def test_an_unsure_prior_yields_to_a_sure_nearly_upright_line_answer() -> None:
     assert _angle(sure.up, wrong) < 1e-6 and sure.source == "prior"  # a sure prior is not overruled
     (off,) = HybridMethod(FixedPrior(wrong, 0.2, 5.0), zenith_rule_deg=None).estimate([image])
     assert off.source == "prior"
+
+
+def test_the_hybrid_seeks_the_lines_around_the_unrefined_answer_first() -> None:
+    # The refined answer walked 50° off and is sure (no radius, no zenith rule reaches the truth from it); the
+    # unrefined ensemble answer, 20° off with a wide σ, admits the true vertical. Without lines the refined
+    # answer is the one kept.
+    gt = (15.0, -10.0)
+    image = (_tilted(0, "indoor", *gt).permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    truth = up_vector(*gt).double().numpy()
+    refined, initial = _offset(truth, 50.0, seed=4), _offset(truth, 20.0, seed=5)
+    extra = {"initial_up": initial.tolist(), "initial_confidence": 0.3, "initial_sigma_deg": 10.0}
+    (first,) = HybridMethod(FixedPrior(refined, 0.9, 3.0, extra)).estimate([image])
+    assert _angle(first.up, truth) < 1.0 and first.source == "manhattan"
+    assert _angle(up_vector(first.extra["prior_pitch"], first.extra["prior_roll"]).double().numpy(), initial) < 1e-3
+    (refined_only,) = HybridMethod(FixedPrior(refined, 0.9, 3.0, extra), initial_first=False).estimate([image])
+    assert refined_only.source == "prior" and _angle(refined_only.up, refined) < 1e-6
+    flat = np.full((256, 512, 3), 128, np.uint8)
+    (kept,) = HybridMethod(FixedPrior(refined, 0.9, 3.0, extra)).estimate([flat])
+    assert kept.source == "prior" and _angle(kept.up, refined) < 1e-6
+
+
+def test_a_refining_network_method_keeps_its_unrefined_answer() -> None:
+    upright = _zenith_dot(64)
+    image = (tilt(upright, 20.0, 10.0)[0].permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    (refined,) = NetworkMethod(network=SpotNet(64), ensemble=2, refine_steps=1).estimate([image])
+    (single,) = NetworkMethod(network=SpotNet(64), ensemble=2).estimate([image])
+    assert "initial_up" not in single.extra
+    np.testing.assert_allclose(refined.extra["initial_up"], single.up, atol=1e-9)
+    assert 0.0 <= refined.extra["initial_confidence"] <= 1.0 and refined.extra["initial_sigma_deg"] > 0

@@ -73,6 +73,11 @@ class HybridMethod(Method):
         zenith_rule_deg: when the prior is unsure (confidence < 0.5) and the line method alone answers surely
             (confidence ≥ 0.5) with a vertical within this angle of the camera's zenith, its answer is taken
             (:meth:`_zenith_rule`); ``None`` turns that off.
+        initial_first: seek the line evidence first around the prior's unrefined ensemble answer (``extra
+            ["initial_up"]`` of a refining :class:`~upright.methods.network.NetworkMethod`), then around its
+            refined one. Refinement walks to the network's own (biased) fixed point and narrows the spread, so
+            the unrefined answer, with its wider σ, more often admits the true axis of a strong frame; the
+            refined answer is still the one kept when no line evidence qualifies.
         calibration: confidence curves of the line answers (default: the prior's calibration).
     """
 
@@ -85,9 +90,11 @@ class HybridMethod(Method):
         max_radius_deg: float = 45.0,
         skyline: SkylineConfig | Mapping[str, Any] | None = SkylineConfig(),  # noqa: B008 - frozen
         zenith_rule_deg: float | None = 30.0,
+        initial_first: bool = True,
         calibration: Calibration | None = None,
     ) -> None:
         self.prior = prior
+        self.initial_first = bool(initial_first)
         self.zenith_rule_deg = zenith_rule_deg
         self.skyline = skyline if isinstance(skyline, SkylineConfig | None) else SkylineConfig(**dict(skyline))
         self.network = getattr(prior, "network", None)
@@ -114,6 +121,32 @@ class HybridMethod(Method):
             return None
         return alone
 
+    def _centres(self, prior: Estimate) -> list[Estimate]:
+        """Where the line evidence is sought, in order: the prior's unrefined ensemble answer (when it has one
+        and ``initial_first``), then its final answer."""
+        centres = [prior]
+        if self.initial_first and "initial_up" in prior.extra:
+            initial = Estimate.from_up(
+                np.asarray(prior.extra["initial_up"], dtype=np.float64),
+                confidence=float(prior.extra["initial_confidence"]),
+                sigma_deg=float(prior.extra["initial_sigma_deg"]),
+                source=prior.source,
+            )
+            centres.insert(0, initial)
+        return centres
+
+    def _settle(self, image: np.ndarray, small: np.ndarray, segs: Any, centre: Estimate) -> tuple[Any, float]:
+        """(the line choice around one centre, the σ it used); ``result.fallback`` when nothing qualified."""
+        sigma = centre.sigma_deg if np.isfinite(centre.sigma_deg) else 10.0
+        skyline = []
+        if self.skyline is not None:
+            sky = skyline_up(image, centre.up, self.skyline)
+            if sky is not None:
+                skyline.append(_Candidate(sky.up, "skyline", sky.strength, sky.points, sky.strength))
+        result = choose_with_prior(segs, centre.up, sigma, self.max_radius_deg, self.config, skyline)
+        alone = self._zenith_rule(small, segs, centre, result)
+        return (alone if alone is not None else result), sigma
+
     def estimate(self, images: Sequence[np.ndarray]) -> list[Estimate]:
         priors = self.prior.estimate(images)
         out = []
@@ -121,22 +154,16 @@ class HybridMethod(Method):
             if not prior.answered:
                 out.append(prior)
                 continue
-            sigma = prior.sigma_deg if np.isfinite(prior.sigma_deg) else 10.0
             small, segs = _segments(image, self.config)
-            skyline = []
-            if self.skyline is not None:
-                sky = skyline_up(image, prior.up, self.skyline)
-                if sky is not None:
-                    skyline.append(_Candidate(sky.up, "skyline", sky.strength, sky.points, sky.strength))
-            result = choose_with_prior(segs, prior.up, sigma, self.max_radius_deg, self.config, skyline)
-            alone = self._zenith_rule(small, segs, prior, result)
-            if alone is not None:
-                result = alone
-            extra = {**prior.extra, "prior_pitch": prior.pitch, "prior_roll": prior.roll, "prior_sigma_deg": sigma}
+            for centre in self._centres(prior):
+                result, sigma = self._settle(image, small, segs, centre)
+                if not result.fallback:
+                    break
+            extra = {**prior.extra, "prior_pitch": centre.pitch, "prior_roll": centre.roll, "prior_sigma_deg": sigma}
             if result.fallback:
                 out.append(replace(prior, source="prior", extra=extra))
                 continue
-            agreement = float(np.degrees(np.arccos(np.clip(result.up @ prior.up, -1.0, 1.0))))
+            agreement = float(np.degrees(np.arccos(np.clip(result.up @ centre.up, -1.0, 1.0))))
             score = result.confidence * float(np.exp(-0.5 * (agreement / max(sigma, 5.0)) ** 2))
             confidence, line_sigma = self.calibration(result.source, score)
             extra.update(score=score, line_confidence=result.confidence, prior_agreement_deg=agreement)

@@ -9,6 +9,8 @@
 * **Iterative refinement** (``refine_steps=n``): correct the panorama by the estimate (angle compensation at
   4× the network's input size, then area-resized), estimate the residual tilt of the nearly upright result
   and compose: u ← R(u)·u_residual. The network is most accurate near upright, so each step shrinks the error.
+  The unrefined answer is kept in the estimate's ``extra`` (``initial_up``, ``initial_confidence``,
+  ``initial_sigma_deg``: the same calibration read at the first pass's spread).
 
 The network sees the ORIGINAL panorama resized (area interpolation) to its input size ``h × 2h``.
 """
@@ -204,6 +206,7 @@ class NetworkMethod(Method):
         with torch.no_grad():
             erp = self._as_float(images, h, self.device)
             ups, spreads = self._ensemble_up(erp)
+            initial, initial_spreads = ups.copy(), spreads.copy()
             steps = []
             if self.refine_steps:
                 fine = self._as_float(images, 4 * h, self.device)
@@ -227,6 +230,11 @@ class NetworkMethod(Method):
                 extra["spread_deg"] = float(spreads[b])
             if steps:
                 extra["refine_step_deg"] = [float(s[b]) for s in steps]
+                # the unrefined ensemble answer, for a hybrid that seeks line evidence around it first
+                initial_confidence, initial_sigma = self.calibration("network", -float(initial_spreads[b]))
+                extra["initial_up"] = [float(v) for v in initial[b]]
+                extra["initial_confidence"] = float(initial_confidence)
+                extra["initial_sigma_deg"] = float(initial_sigma)
             results.append(
                 Estimate.from_up(
                     ups[b],
