@@ -305,3 +305,19 @@ def test_a_refining_network_method_keeps_its_unrefined_answer() -> None:
     assert "initial_up" not in single.extra
     np.testing.assert_allclose(refined.extra["initial_up"], single.up, atol=1e-9)
     assert 0.0 <= refined.extra["initial_confidence"] <= 1.0 and refined.extra["initial_sigma_deg"] > 0
+
+
+def test_the_skyline_candidate_can_answer_in_the_hybrid() -> None:
+    # A line-less open landscape: with the skyline on, the hybrid answers from it (its support is the arc the
+    # boundary covers, not its [0, 1] strength, which never met the support bar); off (the default), the prior.
+    from upright.classical.skyline import SkylineConfig
+
+    gt = (12.0, -9.0)
+    scene = torch.from_numpy(render(1, height=256, kind="sparse")).permute(2, 0, 1)[None].float() / 255.0
+    image = (tilt(scene, *gt)[0].permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    truth = up_vector(*gt).double().numpy()
+    prior = _offset(truth, 3.0, seed=1)
+    (sky,) = HybridMethod(FixedPrior(prior, 0.8, 3.0), skyline=SkylineConfig()).estimate([image])
+    assert sky.source == "skyline" and _angle(sky.up, truth) < 0.5
+    (default,) = HybridMethod(FixedPrior(prior, 0.8, 3.0)).estimate([image])
+    assert default.source == "prior"

@@ -52,6 +52,12 @@ class SkylineResult:
     points: int
 
     @property
+    def support(self) -> float:
+        """Arc length (radians) of the fitted circle that the boundary covers, the analogue of a line candidate's
+        inlier length."""
+        return float(self.coverage * 2.0 * math.pi * math.cos(math.radians(self.elevation_deg)))
+
+    @property
     def strength(self) -> float:
         """In [0, 1]: coverage × closeness of the fit (1 at a perfect circle, 0 at ``max_rms_deg``)."""
         return float(self.coverage * max(0.0, 1.0 - self.rms_deg / 1.0))

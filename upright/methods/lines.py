@@ -68,8 +68,9 @@ class HybridMethod(Method):
         prior: the method giving the prior (a :class:`~upright.methods.network.NetworkMethod`).
         vp: :class:`upright.classical.VPConfig` or its fields.
         max_radius_deg: the largest acceptance radius, degrees.
-        skyline: :class:`upright.classical.skyline.SkylineConfig` fields of the sky/ground boundary candidate
-            (open landscapes); ``None`` leaves that candidate out.
+        skyline: :class:`upright.classical.skyline.SkylineConfig` (or its fields) of the sky/ground boundary
+            candidate (open landscapes); ``None`` (the default) leaves that candidate out: on the trainable real
+            sets it answered only where the horizon candidate already did, and was no better.
         zenith_rule_deg: when the prior is unsure (confidence < 0.5) and the line method alone answers surely
             (confidence ≥ 0.5) with a vertical within this angle of the camera's zenith, its answer is taken
             (:meth:`_zenith_rule`); ``None`` turns that off.
@@ -88,7 +89,7 @@ class HybridMethod(Method):
         prior: Method,
         vp: VPConfig | Mapping[str, Any] | None = None,
         max_radius_deg: float = 45.0,
-        skyline: SkylineConfig | Mapping[str, Any] | None = SkylineConfig(),  # noqa: B008 - frozen
+        skyline: SkylineConfig | Mapping[str, Any] | None = None,
         zenith_rule_deg: float | None = 30.0,
         initial_first: bool = True,
         calibration: Calibration | None = None,
@@ -142,7 +143,7 @@ class HybridMethod(Method):
         if self.skyline is not None:
             sky = skyline_up(image, centre.up, self.skyline)
             if sky is not None:
-                skyline.append(_Candidate(sky.up, "skyline", sky.strength, sky.points, sky.strength))
+                skyline.append(_Candidate(sky.up, "skyline", sky.support, sky.points, sky.strength))
         result = choose_with_prior(segs, centre.up, sigma, self.max_radius_deg, self.config, skyline)
         alone = self._zenith_rule(small, segs, centre, result)
         return (alone if alone is not None else result), sigma
