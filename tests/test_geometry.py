@@ -24,6 +24,8 @@ from upright.geometry import (
     sample_directions,
     tilt,
     to_column_frames,
+    up_field,
+    up_from_field,
     up_vector,
     up_vector_to_angles,
     upright_lut,
@@ -262,3 +264,32 @@ def test_directions_first_made_in_inference_mode_still_train():
     local = torch.rand(1, 3, h, w, requires_grad=True)
     (from_column_frames(local * column_directions(h, w)).sum()).backward()
     assert angle.grad is not None and local.grad is not None
+
+
+@pytest.mark.parametrize(("pitch", "roll"), TILTS)
+def test_up_field_is_the_up_vector_in_each_pixels_local_frame(pitch: float, roll: float) -> None:
+    # numpy reference: at pixel (lat, lon), d = (cos lat cos lon, cos lat sin lon, sin lat),
+    # east = (−sin lon, cos lon, 0), north = (−sin lat cos lon, −sin lat sin lon, cos lat).
+    h, w = 6, 12
+    u = numpy_rotation(pitch, roll) @ np.array([0.0, 0.0, 1.0])
+    lat = math.pi / 2 - (np.arange(h) + 0.5) / h * math.pi
+    lon = (np.arange(w) + 0.5) / w * 2 * math.pi - math.pi
+    la, lo = np.meshgrid(lat, lon, indexing="ij")
+    d = np.stack([np.cos(la) * np.cos(lo), np.cos(la) * np.sin(lo), np.sin(la)], -1)
+    east = np.stack([-np.sin(lo), np.cos(lo), np.zeros_like(lo)], -1)
+    north = np.stack([-np.sin(la) * np.cos(lo), -np.sin(la) * np.sin(lo), np.cos(la)], -1)
+    expected = np.stack([d @ u, east @ u, north @ u])
+    field = up_field(torch.tensor(u[None]), h, w)[0].numpy()
+    np.testing.assert_allclose(field, expected, atol=1e-12)
+    recovered = up_from_field(torch.tensor(field[None]))[0].numpy()
+    np.testing.assert_allclose(recovered, u, atol=1e-9)
+
+
+def test_up_from_field_outvotes_a_corrupted_region() -> None:
+    u = up_vector(torch.tensor([25.0]), torch.tensor([-40.0])).double()
+    field = up_field(u, 16, 32)
+    field[:, :, 2:6, 4:12] = torch.tensor([1.0, 0.0, 0.0], dtype=torch.float64)[:, None, None]  # 1/16 wrong
+    plain = up_from_field(field, iterations=0)
+    robust = up_from_field(field)
+    error = lambda v: math.degrees(math.acos(float((v * u).sum().clamp(-1, 1))))  # noqa: E731
+    assert error(robust) < 0.1 < error(plain)

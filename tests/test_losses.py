@@ -283,3 +283,23 @@ def test_the_loss_group_is_built_from_the_presets(preset):
     assert {k: args[k] for k in PRESETS[preset]} == PRESETS[preset]
     assert UprightLoss(**args).config == UprightLoss.from_preset(preset).config
     assert UprightLoss().config == UprightLoss.from_preset("official").config  # the default is the code's
+
+
+def test_field_term_is_the_solid_angle_weighted_l1_to_the_gt_field():
+    from upright.geometry import up_field, up_vector
+
+    batch = make_batch()
+    h, w = 8, 16
+    gt = up_vector(batch["angles"][:, 0], batch["angles"][:, 1]).double()
+    target = up_field(gt, h, w).float()
+    field = (target + 0.1 * torch.randn(target.shape, generator=torch.Generator().manual_seed(0))).clamp(-1, 1)
+    loss = UprightLoss(field_weight=2.0)
+    out = loss({"angles": batch["angles"].clone(), "field": field}, batch)
+    lat = np.pi / 2 - (np.arange(h) + 0.5) / h * np.pi
+    weight = np.cos(lat)[:, None] * np.ones((1, w))
+    per_pixel = np.abs(field.numpy() - target.numpy()).sum(1)  # B×h×w
+    expected = (per_pixel * weight).mean() / weight.mean()
+    assert out["field"].item() == pytest.approx(expected, rel=1e-5)
+    assert out["total"].item() == pytest.approx(out["angle"].item() + 2.0 * expected, rel=1e-5)
+    assert loss({"angles": batch["angles"].clone(), "field": target}, batch)["field"].item() < 1e-6
+    assert "field" not in loss({"angles": batch["angles"].clone()}, batch)

@@ -321,3 +321,27 @@ def test_the_skyline_candidate_can_answer_in_the_hybrid() -> None:
     assert sky.source == "skyline" and _angle(sky.up, truth) < 0.5
     (default,) = HybridMethod(FixedPrior(prior, 0.8, 3.0)).estimate([image])
     assert default.source == "prior"
+
+
+class FieldSpotNet(SpotNet):
+    """SpotNet's up vector written as an up field (what the up-field head predicts), at a quarter size."""
+
+    def forward(self, erp: torch.Tensor, cube: torch.Tensor) -> dict[str, torch.Tensor]:
+        from upright.geometry import up_field
+
+        angles = super().forward(erp, cube)["angles"].double()
+        up = up_vector(angles[:, 0], angles[:, 1])
+        h, w = erp.shape[-2:]
+        return {"angles": torch.zeros_like(angles).float(), "field": up_field(up, h // 4, w // 4).float()}
+
+
+def test_the_network_method_reads_the_up_field_when_the_network_has_one() -> None:
+    upright = _zenith_dot(64)
+    image = (tilt(upright, 20.0, 10.0)[0].permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    truth = up_vector(20.0, 10.0).double().numpy()
+    field = NetworkMethod(network=FieldSpotNet(64))
+    assert field.readout == "field" and _angle(field.estimate([image])[0].up, truth) < 1.0
+    angle = NetworkMethod(network=FieldSpotNet(64), readout="angle")  # the (zero) angle output of the same net
+    assert _angle(angle.estimate([image])[0].up, np.array([0.0, 0.0, 1.0])) < 1e-6
+    with pytest.raises(ValueError, match="readout='field' is not available"):
+        NetworkMethod(network=SpotNet(64), readout="field")

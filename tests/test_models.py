@@ -48,6 +48,7 @@ EXTRA = {
     "cp_all": dict(circular_padding="all"),
     "shared_proj_paper_mlp": dict(imp_shared_projection=True, vit_mlp_dim=96),
     "vit_only_up": dict(variant="vit_only", angle_head="up"),
+    "angle_only_field": dict(variant="angle_only", angle_head="up", up_field=True),
 }
 CONFIGS = {**TABLE6, **TABLE7, **EXTRA}
 CASES = [pytest.param(name, align, id=f"{name}-{align}") for name in CONFIGS for align in ("imp", "exp")]
@@ -60,6 +61,8 @@ def expected_keys(cfg: dict) -> set[str]:
         keys |= {"angles", "up"} if cfg.get("angle_head") == "up" else {"angles"}
     if variant != "angle_only":
         keys.add("lut")
+    if cfg.get("up_field"):
+        keys.add("field")
     return keys
 
 
@@ -81,6 +84,9 @@ def test_output_shapes_and_ranges(name: str, align: str) -> None:
     if "up" in out:
         assert out["up"].shape == (2, 3)
         torch.testing.assert_close(out["up"].norm(dim=-1), torch.ones(2))
+    if "field" in out:
+        assert out["field"].shape == (2, 3, H // 4, H // 2)
+        assert out["field"].abs().max() <= 1
 
 
 @pytest.mark.parametrize(("name", "align"), CASES)

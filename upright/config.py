@@ -105,6 +105,7 @@ class NetworkSchema:
     imp_shared_projection: bool | None = None
     angle_head: AngleHead | None = None
     angle_pool: AnglePool | None = None
+    up_field: bool | None = None
     vit_mlp_dim: int | None = None
     erp_imagenet_norm: bool | None = None
     cube_imagenet_norm: bool | None = None
@@ -148,6 +149,7 @@ class LossSchema:
     lpips_vgg_path: str | None = None  # or two files: torchvision vgg16 state dict ...
     lpips_lin_path: str | None = None  # ... + lpips weights/v0.1/vgg.pth
     psnr_floor: float = 1.0
+    field_weight: float = _LOSS["field_weight"]
 
 
 def loss_preset_node(name: str) -> LossSchema:

@@ -30,7 +30,10 @@ schema ``upright.config.LossSchema`` and the Hydra group ``loss=paper|official``
   the logged total.
 
 Heads: an output dict without ``"angles"`` (and without ``"up"``) has no angle terms (lut-only variant);
-one without ``"lut"`` has no LUT and perceptual terms (angle-only variant).
+one without ``"lut"`` has no LUT and perceptual terms (angle-only variant). Beyond the paper, a network with
+the up-field head (``"field"``, :class:`upright.models.heads.UpFieldHead`) adds
+``field_weight · L_field``, the solid-angle weighted L1 between the predicted field and
+:func:`upright.geometry.up_field` of the GT up vector (absent without that head).
 """
 
 from __future__ import annotations
@@ -44,7 +47,15 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from upright.geometry import correct, sample_directions, up_vector, up_vector_to_angles, upright_lut
+from upright.geometry import (
+    column_directions,
+    correct,
+    sample_directions,
+    up_field,
+    up_vector,
+    up_vector_to_angles,
+    upright_lut,
+)
 from upright.metrics._warnings import warn_once
 from upright.metrics.functional import batch_psnr
 from upright.metrics.lpips import LPIPS
@@ -75,6 +86,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "lut_image_grad": True,
         "lpips_grad": True,
         "psnr_grad": True,
+        "field_weight": 1.0,
     },
     "official": {
         "alpha": 1.0,
@@ -94,6 +106,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "lut_image_grad": False,
         "lpips_grad": False,
         "psnr_grad": False,
+        "field_weight": 1.0,
     },
 }
 
@@ -117,6 +130,18 @@ def chord_loss(up_pred: Tensor, up_gt: Tensor, eps: float = 1e-8) -> Tensor:
     r"""Mean chord between unit up vectors, ``mean_b ‖û_b/‖û_b‖ − u_b‖`` (``B×3`` each); 2·sin(θ/2) per sample."""
     u = up_pred / up_pred.norm(dim=-1, keepdim=True).clamp_min(eps)
     return (u - up_gt.to(u.dtype)).norm(dim=-1).mean()
+
+
+def field_loss(field: Tensor, batch: dict[str, Tensor]) -> Tensor:
+    """Solid-angle (cos lat) weighted mean L1 between a predicted up field (B×3×h×w) and the field of the GT
+    up vector (:func:`upright.geometry.up_field` of ``batch["angles"]``)."""
+    if "angles" not in batch:
+        raise KeyError(f"UprightLoss: the field term needs batch['angles'] (got keys {sorted(batch)})")
+    gt = batch["angles"].to(device=field.device, dtype=field.dtype)
+    h, w = field.shape[-2:]
+    target = up_field(up_vector(gt[:, 0], gt[:, 1]).to(field.dtype), h, w)
+    weight = column_directions(h, w, device=field.device, dtype=field.dtype)[0]  # cos lat, h×w
+    return ((field - target).abs().sum(1) * weight).mean() / weight.mean()
 
 
 def corrected_image(tilted: Tensor, angles: Tensor, size: tuple[int, int] | None = None) -> Tensor:
@@ -180,7 +205,8 @@ class UprightLoss(nn.Module):
     lpips          LPIPS(sample(T, V̂), U) (only with LPIPS weights)
     psnr           PSNR of sample(T, V̂) vs U over the batch, dB (logged; enters as τ/psnr)
     perceptual     lpips_weight · lpips + τ / psnr
-    total          α · angle + β · lut + γ · perceptual (what to backpropagate)
+    field          cos-lat weighted L1(field, up_field(u)) (only with the up-field head)
+    total          α · angle + β · lut + γ · perceptual + field_weight · field (what to backpropagate)
     ============== ==================================================================================
 
     Terms of an absent head are absent. A term whose ``*_grad`` switch is off is computed under
@@ -202,6 +228,7 @@ class UprightLoss(nn.Module):
         lpips_path, lpips_vgg_path, lpips_lin_path: local LPIPS weights (see :mod:`upright.metrics.lpips`);
             without them the LPIPS term is left out with one warning.
         psnr_floor: lower bound of the PSNR in τ/PSNR (dB), against a division blow-up.
+        field_weight: weight of the up-field term (a network with the up-field head only).
 
     Example:
         >>> loss = UprightLoss.from_preset("official")
@@ -232,6 +259,7 @@ class UprightLoss(nn.Module):
         lpips_vgg_path: str | None = None,
         lpips_lin_path: str | None = None,
         psnr_floor: float = 1.0,
+        field_weight: float = _DEFAULT["field_weight"],
     ) -> None:
         config = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
         super().__init__()
@@ -253,6 +281,7 @@ class UprightLoss(nn.Module):
         self.unit_sphere_grad, self.lut_image_grad = bool(unit_sphere_grad), bool(lut_image_grad)
         self.lpips_grad, self.psnr_grad = bool(lpips_grad), bool(psnr_grad)
         self.psnr_floor = float(psnr_floor)
+        self.field_weight = float(field_weight)
         self.lpips: LPIPS | None = None
         if lpips_path is not None or lpips_vgg_path is not None or lpips_lin_path is not None:
             self.lpips = LPIPS(path=lpips_path, vgg_path=lpips_vgg_path, lin_path=lpips_lin_path)
@@ -276,7 +305,7 @@ class UprightLoss(nn.Module):
         """Named loss terms and ``total`` (see the class docstring)."""
         has_angles = "angles" in outputs or "up" in outputs
         has_lut = "lut" in outputs
-        if not (has_angles or has_lut):
+        if not (has_angles or has_lut or "field" in outputs):
             raise KeyError(f"UprightLoss: outputs need 'angles', 'up' or 'lut'; got keys {sorted(outputs)}")
         for key in ("erp", "upright"):
             if key not in batch:
@@ -292,6 +321,10 @@ class UprightLoss(nn.Module):
             part = self.beta * terms["lut"]
             if "perceptual" in terms:
                 part = part + self.gamma * terms["perceptual"]
+            total = part if total is None else total + part
+        if "field" in outputs:
+            terms["field"] = field_loss(outputs["field"], batch)
+            part = self.field_weight * terms["field"]
             total = part if total is None else total + part
         terms["total"] = total
         return terms

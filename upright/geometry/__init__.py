@@ -35,6 +35,8 @@ from upright.geometry.sphere import (
     sample_directions,
     tilt,
     to_column_frames,
+    up_field,
+    up_from_field,
     upright_lut,
 )
 
@@ -55,6 +57,8 @@ __all__ = [
     "sample_directions",
     "tilt",
     "to_column_frames",
+    "up_field",
+    "up_from_field",
     "up_vector",
     "up_vector_to_angles",
     "upright_lut",

@@ -324,3 +324,49 @@ def lut_rotation(lut: Tensor) -> Tensor:
     d = _cached_directions_cf(h, w, lut.device, lut.dtype)  # 3×N
     weight = torch.sqrt(d[0] ** 2 + d[1] ** 2)  # cos(lat)
     return nearest_rotation((lut.reshape(b, 3, -1) * weight) @ d.T)  # Σ w · lut · dᵀ, B×3×3
+
+
+def _local_frames(h: int, w: int, device: torch.device, dtype: torch.dtype) -> tuple[Tensor, Tensor]:
+    """(cos lat, sin lat) of the h rows, each ``h×1`` (the local frame of a pixel is its column's frame turned
+    about the column's y axis by the latitude)."""
+    lat = _latitudes(h, 0, h, device)
+    return torch.cos(lat).to(dtype)[:, None], torch.sin(lat).to(dtype)[:, None]
+
+
+def up_field(up: Tensor, h: int, w: int) -> Tensor:
+    """The up vector seen from every pixel of an h×w ERP, in that pixel's local frame: ``B×3 → B×3×h×w``.
+
+    The local frame of the pixel with direction d is (d, east, north): east = ẑ × d / |ẑ × d| (increasing
+    longitude), north = d × east (towards the camera's zenith). Channel 0, u·d = sin(elevation of the pixel
+    above the horizon), channels 1–2, u's tangent components, whose direction is where "up" points in the
+    image at that pixel (what vertical edges there show). In an upright panorama every pixel sees
+    (sin lat, 0, cos lat). :func:`up_from_field` inverts it.
+    """
+    if up.ndim != 2 or up.shape[1] != 3:
+        raise ValueError(f"up_field: expected B×3 up vectors, got {tuple(up.shape)}")
+    column = to_column_frames(up[:, :, None, None].expand(-1, 3, h, w))  # u in each column's frame
+    cos_lat, sin_lat = _local_frames(h, w, up.device, up.dtype)
+    a, b, c = column.unbind(1)
+    return torch.stack([a * cos_lat + c * sin_lat, b, c * cos_lat - a * sin_lat], dim=1)
+
+
+def up_from_field(field: Tensor, weights: Tensor | None = None, iterations: int = 3) -> Tensor:
+    """The unit up vector of each B×3×h×w local-frame field (:func:`up_field`): every pixel's vector mapped back
+    to the camera frame, then a Cauchy-weighted mean (solid angle × ``weights`` B×h×w, scale 10°). ``B×3``."""
+    if field.ndim != 4 or field.shape[1] != 3:
+        raise ValueError(f"up_from_field: expected a B×3×h×w field, got {tuple(field.shape)}")
+    h, w = field.shape[-2:]
+    cos_lat, sin_lat = _local_frames(h, w, field.device, field.dtype)
+    f_d, f_e, f_n = field.unbind(1)
+    column = torch.stack([f_d * cos_lat - f_n * sin_lat, f_e, f_d * sin_lat + f_n * cos_lat], dim=1)
+    votes = F.normalize(from_column_frames(column), dim=1, eps=_EPS).flatten(2)  # B×3×hw
+    base = cos_lat.expand(h, w).reshape(1, h * w)
+    if weights is not None:
+        base = base * weights.reshape(weights.shape[0], h * w)
+    mean = F.normalize((votes * base[:, None]).sum(-1), dim=-1, eps=_EPS)
+    scale = math.radians(10.0)
+    for _ in range(iterations):
+        angle = torch.acos((votes * mean[:, :, None]).sum(1).clamp(-1.0, 1.0))  # B×hw
+        weight = base / (1.0 + (angle / scale) ** 2)
+        mean = F.normalize((votes * weight[:, None]).sum(-1), dim=-1, eps=_EPS)
+    return mean

@@ -33,6 +33,7 @@ from upright.geometry import (
     lut_rotation,
     rotation_matrix,
     sample_directions,
+    up_from_field,
     up_vector,
     up_vector_to_angles,
 )
@@ -110,6 +111,8 @@ class NetworkMethod(Method):
         generate: also return the network's generated upright panorama (needs a LUT head).
         device: ``cpu``, ``cuda``, ``auto``, ...
         batch_size: panoramas per network call.
+        readout: where the up vector is read: ``"auto"`` (the up-field head when the network has one, else
+            the angle head, else the LUT), ``"angle"``, ``"field"`` or ``"lut"``.
     """
 
     name = "network"
@@ -125,6 +128,7 @@ class NetworkMethod(Method):
         generate: bool = False,
         device: str | torch.device | None = "cpu",
         batch_size: int = 16,
+        readout: str = "auto",
     ) -> None:
         from upright.api import load_checkpoint, resolve_device
         from upright.weights import shipped_calibration, shipped_weights
@@ -150,13 +154,20 @@ class NetworkMethod(Method):
         self.generate, self.batch_size = generate, int(batch_size)
         heads = getattr(self.network, "heads", None)
         if isinstance(heads, torch.nn.ModuleDict):
-            self.has_angles, self.has_lut = "angle" in heads, "lut" in heads
+            self.has_angles, self.has_lut, self.has_field = "angle" in heads, "lut" in heads, "field" in heads
         else:  # any other module: look at what it returns
             with torch.no_grad():
                 outputs = self._outputs(torch.zeros(1, 3, self.img_height, 2 * self.img_height, device=self.device))
-            self.has_angles, self.has_lut = "angles" in outputs, "lut" in outputs
+            self.has_angles, self.has_lut, self.has_field = "angles" in outputs, "lut" in outputs, "field" in outputs
         if generate and not self.has_lut:
             raise ValueError(f"{self.source}: mode=lut needs a network with a LUT head")
+        has = {"field": self.has_field, "angle": self.has_angles, "lut": self.has_lut}
+        if readout == "auto":
+            readout = next((name for name, present in has.items() if present), "angle")
+        if readout not in has or not has[readout]:
+            present = [name for name, ok in has.items() if ok]
+            raise ValueError(f"{self.source}: readout={readout!r} is not available; this network has {present}")
+        self.readout = readout
 
     def to(self, device: str | torch.device) -> NetworkMethod:
         from upright.api import resolve_device
@@ -172,6 +183,8 @@ class NetworkMethod(Method):
     def _up(self, erp: Tensor) -> Tensor:
         """B×3 up vectors of B×3×h×2h float inputs (one forward)."""
         outputs = self._outputs(erp)
+        if self.readout == "field":
+            return up_from_field(outputs["field"].double()).cpu()
         angles = outputs["angles"] if "angles" in outputs else angles_from_lut(outputs["lut"].float())
         return up_vector(angles[:, 0].float(), angles[:, 1].float()).double().cpu()
 
@@ -250,5 +263,5 @@ class NetworkMethod(Method):
     def __repr__(self) -> str:
         return (
             f"NetworkMethod({self.source!r}, img_height={self.img_height}, ensemble={self.ensemble}, "
-            f"refine_steps={self.refine_steps}, device={str(self.device)!r})"
+            f"refine_steps={self.refine_steps}, readout={self.readout!r}, device={str(self.device)!r})"
         )

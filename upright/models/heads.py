@@ -6,6 +6,10 @@
   (roll = −asin u_y, pitch = atan2(u_x, u_z); unique for |p|, |r| ≤ 90°). It also returns "up" (B×3) for a
   chord loss.
 - :class:`LUTHead`: channel attention per scale, then the decoder of Algorithm 1.
+- :class:`UpFieldHead` (beyond the paper): a light decoder to stride 4 that predicts, at every pixel, the up
+  vector in that pixel's local frame (:func:`upright.geometry.up_field`): a dense, local target (where "up"
+  points in the image there, and how high the pixel is), read back to one up vector by
+  :func:`upright.geometry.up_from_field`.
 
 ``pool="avg"`` is the paper's global average pool; ``pool="flatten"`` keeps the spatial layout
 (flatten + Linear), which helps because the tilt direction in the ERP depends on absolute longitude.
@@ -21,8 +25,8 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from upright.geometry import up_vector_to_angles
-from upright.models.blocks import ChannelAttention
-from upright.models.decoder import LUTDecoder
+from upright.models.blocks import ChannelAttention, ConvELU, conv3x3
+from upright.models.decoder import LUTDecoder, UpFuse
 
 __all__ = [
     "ANGLE_HEADS",
@@ -30,6 +34,7 @@ __all__ = [
     "EulerAngleHead",
     "Features",
     "LUTHead",
+    "UpFieldHead",
     "UpVectorHead",
     "angle_head",
     "pooling",
@@ -128,6 +133,29 @@ class LUTHead(nn.Module):
 
     def forward(self, feats: Features) -> dict[str, Tensor]:
         return {"lut": self.decoder([ca(x) for ca, x in zip(self.ca, feats.maps, strict=True)])}
+
+
+class UpFieldHead(nn.Module):
+    """TCf5 → ConvELU → three nearest-×2 + skip fusions (TCf4, TCf3, TCf2) → conv3×3 → tanh: ``"field"``
+    B×3×(H/4)×(W/4), the up vector in each pixel's local frame (circular-padded convolutions, as the decoder).
+
+    Args:
+        channels: widths of the five maps (c1, c1, c2, c3, c4).
+    """
+
+    def __init__(self, channels: Sequence[int] = (128, 128, 256, 512, 1024)) -> None:
+        super().__init__()
+        c1, _, c2, c3, c4 = (int(c) for c in channels)
+        self.head = ConvELU(c4, c3)
+        self.up4 = UpFuse(c3, c3, c3, c2)
+        self.up3 = UpFuse(c2, c2, c2, c1)
+        self.up2 = UpFuse(c1, c1, c1, c1)
+        self.out = conv3x3(c1, 3)
+
+    def forward(self, feats: Features) -> dict[str, Tensor]:
+        _, t2, t3, t4, t5 = feats.maps
+        x = self.up2(self.up3(self.up4(self.head(t5), t4), t3), t2)
+        return {"field": torch.tanh(self.out(x))}
 
 
 def angle_head(kind: str, chs: int, pool: str, grid: tuple[int, int]) -> nn.Module:

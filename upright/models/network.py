@@ -32,7 +32,7 @@ from upright.models.alignment import ALIGNMENTS, ExplicitAlignment, ImplicitAlig
 from upright.models.blocks import ImageNorm
 from upright.models.convnext import ConvNeXt
 from upright.models.fusion import FusionBlock
-from upright.models.heads import Features, LUTHead, angle_head
+from upright.models.heads import Features, LUTHead, UpFieldHead, angle_head
 from upright.models.vit import CubeViT
 
 __all__ = [
@@ -257,6 +257,7 @@ _SWITCH_DEFAULTS: dict[str, Any] = {
     "imp_shared_projection": False,  # the code: one 384→512 Linear per tap; the paper: a single one
     "angle_head": "euler",  # "euler" (the paper) | "up" (up-vector head, beyond the paper)
     "angle_pool": "avg",  # "avg" (the paper) | "flatten" (keeps the spatial layout)
+    "up_field": False,  # also a dense up-field head (beyond the paper): "field" B×3×H/4×W/4
     "erp_imagenet_norm": False,  # the code feeds the ERP in [0, 1] to the ImageNet ConvNeXt
     "cube_imagenet_norm": True,  # ... and ImageNet-normalises the cube
     "ls_init": 1e-6,
@@ -284,7 +285,8 @@ def build_network(
         **switches: plain values overriding the preset: ``img_height`` (H; input H×2H, cube faces H/2),
             ``circular_padding`` (``"stage1"``/``"all"``/``"none"``), ``hfm``, ``channel_attention``,
             ``ca_ratio``, ``lut_output`` (``"direct"``/``"column_rotation"``), ``imp_shared_projection``,
-            ``angle_head`` (``"euler"``/``"up"``), ``angle_pool`` (``"avg"``/``"flatten"``), ``vit_mlp_dim``
+            ``angle_head`` (``"euler"``/``"up"``), ``angle_pool`` (``"avg"``/``"flatten"``), ``up_field`` (also
+            build :class:`~upright.models.heads.UpFieldHead`), ``vit_mlp_dim``
             (3072 code / 768 paper), ``erp_imagenet_norm``,
             ``cube_imagenet_norm``, ``ls_init``, ``pretrained_path`` and the architecture keys of
             :data:`PRESETS` (``convnext_depths``, ``convnext_dims``, ``vit_dim``, ``vit_depth``,
@@ -292,7 +294,8 @@ def build_network(
 
     Returns:
         an :class:`UprightNet`; ``forward(erp B×3×H×W, cube B×6×3×F×F)`` returns "angles" (B×2 [pitch,
-        roll] in degrees) and/or "lut" (B×3×H×W in [−1, 1]), and "up" (B×3) with ``angle_head="up"``.
+        roll] in degrees) and/or "lut" (B×3×H×W in [−1, 1]), "up" (B×3) with ``angle_head="up"`` and
+        "field" (B×3×H/4×W/4) with ``up_field``.
     """
     variant = variant_of(variant, encoder, heads)
     if variant not in VARIANTS:
@@ -348,6 +351,9 @@ def build_network(
         heads["lut"] = LUTHead(
             channels, channel_attention=cfg["channel_attention"], ca_ratio=cfg["ca_ratio"], output=cfg["lut_output"]
         )
+
+    if cfg["up_field"]:
+        heads["field"] = UpFieldHead(channels)
 
     config = {"preset": preset, "variant": variant, "alignment": alignment, **switches}
     net = UprightNet(encoder, heads, h, config)
