@@ -307,7 +307,7 @@ class Corrector:
                 from upright.methods import NetworkMethod
 
                 node = config if method == "network" else config["prior"]
-                defaults = {k: node[k] for k in ("ensemble", "refine_steps", "batch_size")}
+                defaults = {k: node[k] for k in ("ensemble", "refine_steps", "batch_size", "readout")}
                 net_method = NetworkMethod(
                     network=network, device=self.device, generate=mode == "lut", **{**defaults, **options}
                 )

@@ -70,6 +70,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ensemble", type=int, default=None, help="rotation-ensemble copies (default 8; 1 = off)")
     parser.add_argument("--refine-steps", type=int, default=None, help="iterative refinement steps (default 1)")
     parser.add_argument(
+        "--readout",
+        choices=("auto", "angle", "field", "lut"),
+        default=None,
+        help="where the network's up vector is read (default auto: its up-field head if any, else its angle head)",
+    )
+    parser.add_argument(
         "--mode",
         choices=("angle", "lut"),
         default="angle",
@@ -206,9 +212,14 @@ def run(args: argparse.Namespace) -> int:
     from upright.api import Corrector
 
     method = args.method
-    network_options = {"checkpoint": args.ckpt, "ensemble": args.ensemble, "refine_steps": args.refine_steps}
+    network_options = {
+        "checkpoint": args.ckpt,
+        "ensemble": args.ensemble,
+        "refine_steps": args.refine_steps,
+        "readout": args.readout,
+    }
     if method == "vp" and any(v is not None for v in network_options.values()):
-        _error("--method vp is training-free: --ckpt, --ensemble and --refine-steps do not apply")
+        _error("--method vp is training-free: --ckpt, --ensemble, --refine-steps and --readout do not apply")
         return EXIT_USAGE
     if args.batch_size < 1:
         _error(f"--batch-size must be at least 1, got {args.batch_size}")

@@ -11,6 +11,7 @@ prior:
   generate: false
   device: cpu
   batch_size: 16
+  readout: auto
 vp: {}
 max_radius_deg: 45.0
 initial_first: true     # seek the lines around the unrefined ensemble answer first, then the refined one

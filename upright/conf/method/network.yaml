@@ -8,3 +8,4 @@ calibration: null       # confidence curves (JSON); null = the shipped ones for 
 generate: false         # also the network's generated upright image (mode=lut; needs a LUT head)
 device: cpu
 batch_size: 16
+readout: auto           # where the up vector is read: auto (the up-field head if any, else the angle head)
