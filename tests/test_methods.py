@@ -345,3 +345,30 @@ def test_the_network_method_reads_the_up_field_when_the_network_has_one() -> Non
     assert _angle(angle.estimate([image])[0].up, np.array([0.0, 0.0, 1.0])) < 1e-6
     with pytest.raises(ValueError, match="readout='field' is not available"):
         NetworkMethod(network=SpotNet(64), readout="field")
+
+
+def test_benchmark_real_scores_every_image_of_several_folders(tmp_path) -> None:
+    # `upright benchmark real --root A,B --split all`: every image of both folders, indoor/outdoor from the
+    # SOURCES.md table of each, one tilt per image and range; the line method finds clean rooms within 2°.
+    from PIL import Image
+
+    from upright.benchmarks.real import _defaults, run
+
+    for folder, indices in (("a", (0, 1)), ("b", (2,))):
+        (tmp_path / folder).mkdir()
+        rows = []
+        for k in indices:
+            Image.fromarray(render(k, height=128, kind="indoor")).save(tmp_path / folder / f"room_{k}.png")
+            rows.append(f"| room_{k}.png | indoor |")
+        (tmp_path / folder / "SOURCES.md").write_text("| file | in/out |\n|---|---|\n" + "\n".join(rows) + "\n")
+    args = _defaults()
+    args.root, args.split, args.rows = f"{tmp_path / 'a'},{tmp_path / 'b'}", "all", "vp"
+    args.ranges, args.seeds, args.height = "20", 1, 128
+    result = run(args)
+    assert result["samples"] == 3
+    scores = result["rows"]["vp"]
+    assert scores["all@±20"]["n"] == 3 and scores["indoor@±20"]["n"] == 3
+    assert scores["all@±20"]["acc@2"] == 1.0
+    (tmp_path / "a" / "SPLITS.md").write_text("## dev\n- room_1\n")
+    args.root, args.split = str(tmp_path / "a"), "dev"
+    assert run(args)["samples"] == 1

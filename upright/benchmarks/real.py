@@ -1,8 +1,9 @@
 """`upright benchmark real`: every method and inference switch on real photos, over ALL samples.
 
-The ``--split`` (default ``dev``) of ``--root`` (its ``SPLITS.md``; indoor/outdoor from the ``in/out`` column of
-``SOURCES.md``) is tilted ``--seeds`` times per range ±K (K in ``--ranges``; tilt of image i, seed s:
-``TiltSampler(K, K, seed=s)(i)``, uniform per angle), at ``--height``×2·``--height``, and each row of
+The ``--split`` (default ``dev``) of ``--root`` (its ``SPLITS.md``, or every image of the folder with ``--split
+all``; several folders comma-separated; indoor/outdoor from the ``in/out`` column of ``SOURCES.md``) is tilted
+``--seeds`` times per range ±K (K in ``--ranges``; tilt of image i, seed s: ``TiltSampler(K, K, seed=s)(i)``,
+uniform per angle), at ``--height``×2·``--height``, and each row of
 ``--rows`` estimates the up vector of every tilted panorama exactly as ``upright predict`` would (the same
 :mod:`upright.methods`). Reported per row, range and group (all / indoor / outdoor): coverage, acc@2 and
 acc@5 of the geodesic up-vector error over ALL samples (a declined sample is a miss), the median error, and
@@ -33,6 +34,7 @@ from upright.benchmarks.classical import indoor_outdoor
 from upright.benchmarks.common import print_table, save_json
 from upright.data import TiltSampler, load_panorama
 from upright.data.datasets import read_split
+from upright.data.io import find_images
 from upright.geometry import tilt, up_vector
 from upright.methods import Calibration, build_method, method_config
 from upright.methods.calibration import fit_curve
@@ -41,8 +43,10 @@ DEFAULT_ROWS = "network:e1r0,network:e8r0,network:e1r1,network:e8r1,vp,hybrid:e1
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--root", default="../shared/data/real_panoramas", help="folder of real upright panoramas")
-    parser.add_argument("--split", default="dev", help="section of <root>/SPLITS.md to evaluate")
+    parser.add_argument(
+        "--root", default="../shared/data/real_panoramas", help="folder(s) of real upright panoramas, comma-separated"
+    )
+    parser.add_argument("--split", default="dev", help="section of <root>/SPLITS.md to evaluate; all = every image")
     parser.add_argument("--ranges", default="30,60", help="comma-separated tilt half-ranges, degrees")
     parser.add_argument("--seeds", type=int, default=3, help="tilts per panorama and range (seeds 0..N-1)")
     parser.add_argument("--height", type=int, default=512, help="ERP height the panoramas are loaded at")
@@ -81,16 +85,29 @@ def build_row(spec: str, ckpt: str | None, readout: str | None = None) -> Any:
     return build_method(config, checkpoint=ckpt, readout=readout, **switches)
 
 
+def _split_files(root: Path, split: str) -> list[Path]:
+    """The files of one split of ``root`` (its ``SPLITS.md``), or every image in it for ``split="all"``."""
+    if split == "all":
+        return find_images(root)
+    files = []
+    for name in read_split(root / "SPLITS.md", split):
+        found = sorted(root.glob(f"{name}.*"))
+        if not found:
+            raise FileNotFoundError(f"{root}: split '{split}' names {name}, no such file")
+        files.append(found[0])
+    return files
+
+
 def _tilted_sets(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str]]:
-    root = Path(args.root).expanduser()
-    names = read_split(root / "SPLITS.md", args.split)
-    kinds = indoor_outdoor(root / "SOURCES.md") if (root / "SOURCES.md").is_file() else {}
+    files, kinds = [], {}
+    for part in [r.strip() for r in str(args.root).split(",") if r.strip()]:
+        root = Path(part).expanduser()
+        files += _split_files(root, args.split)
+        kinds.update(indoor_outdoor(root / "SOURCES.md") if (root / "SOURCES.md").is_file() else {})
+    names = [f.stem for f in files]
     images = []
-    for name in names:
-        files = sorted(root.glob(f"{name}.*"))
-        if not files:
-            raise FileNotFoundError(f"{root}: split '{args.split}' names {name}, no such file")
-        images.append(torch.from_numpy(load_panorama(files[0], args.height)).permute(2, 0, 1)[None].float() / 255.0)
+    for path in files:
+        images.append(torch.from_numpy(load_panorama(path, args.height)).permute(2, 0, 1)[None].float() / 255.0)
     samples = []
     for k in [int(float(v)) for v in str(args.ranges).split(",") if v.strip()]:
         for seed in range(args.seeds):
