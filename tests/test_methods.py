@@ -372,3 +372,24 @@ def test_benchmark_real_scores_every_image_of_several_folders(tmp_path) -> None:
     (tmp_path / "a" / "SPLITS.md").write_text("## dev\n- room_1\n")
     args.root, args.split = str(tmp_path / "a"), "dev"
     assert run(args)["samples"] == 1
+
+
+class LutSpotNet(SpotNet):
+    """SpotNet's tilt written as a LUT beside a (zero) angle output: a network with both heads."""
+
+    def forward(self, erp: torch.Tensor, cube: torch.Tensor) -> dict[str, torch.Tensor]:
+        from upright.geometry import upright_lut
+
+        angles = super().forward(erp, cube)["angles"].double()
+        lut = upright_lut(angles[:, 0], angles[:, 1], erp.shape[-2] // 4, erp.shape[-1] // 4).float()
+        return {"angles": torch.zeros_like(angles).float(), "lut": lut}
+
+
+def test_readout_lut_reads_the_lut_of_a_network_with_both_heads() -> None:
+    upright = _zenith_dot(64)
+    image = (tilt(upright, 20.0, 10.0)[0].permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    truth = up_vector(20.0, 10.0).double().numpy()
+    (lut,) = NetworkMethod(network=LutSpotNet(64), readout="lut").estimate([image])
+    assert _angle(lut.up, truth) < 1.0
+    (angle,) = NetworkMethod(network=LutSpotNet(64)).estimate([image])  # auto: the angle head
+    assert _angle(angle.up, np.array([0.0, 0.0, 1.0])) < 1e-6

@@ -38,6 +38,7 @@ from upright.data.io import find_images
 from upright.geometry import tilt, up_vector
 from upright.methods import Calibration, build_method, method_config
 from upright.methods.calibration import fit_curve
+from upright.methods.network import READOUTS
 
 DEFAULT_ROWS = "network:e1r0,network:e8r0,network:e1r1,network:e8r1,vp,hybrid:e1r0,default"
 
@@ -52,9 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--height", type=int, default=512, help="ERP height the panoramas are loaded at")
     parser.add_argument("--ckpt", default=None, help="network checkpoint (default: the shipped weights)")
     parser.add_argument("--rows", default=DEFAULT_ROWS, help=f"methods to score (default {DEFAULT_ROWS})")
-    parser.add_argument(
-        "--readout", default=None, choices=("auto", "angle", "field", "lut"), help="network readout (default auto)"
-    )
+    parser.add_argument("--readout", default=None, choices=READOUTS, help="network readout (default auto)")
     parser.add_argument("--fit-calibration", default=None, metavar="PATH", help="fit confidence curves, save here")
     parser.add_argument("--json", default=None, help="also save the numbers here")
 

@@ -45,6 +45,7 @@ import numpy as np
 
 from upright.data.io import IMAGE_SUFFIXES, PanoramaError, check_panorama_shape, read_rgb
 from upright.methods.base import DECLINED
+from upright.methods.network import READOUTS
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 # OpenCV writes these only as float images; the 8-bit upright result goes to PNG instead.
@@ -71,7 +72,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--refine-steps", type=int, default=None, help="iterative refinement steps (default 1)")
     parser.add_argument(
         "--readout",
-        choices=("auto", "angle", "field", "lut"),
+        choices=READOUTS,
         default=None,
         help="where the network's up vector is read (default auto: its up-field head if any, else its angle head)",
     )

@@ -326,7 +326,7 @@ def lut_rotation(lut: Tensor) -> Tensor:
     return nearest_rotation((lut.reshape(b, 3, -1) * weight) @ d.T)  # Σ w · lut · dᵀ, B×3×3
 
 
-def _local_frames(h: int, w: int, device: torch.device, dtype: torch.dtype) -> tuple[Tensor, Tensor]:
+def _local_frames(h: int, device: torch.device, dtype: torch.dtype) -> tuple[Tensor, Tensor]:
     """(cos lat, sin lat) of the h rows, each ``h×1`` (the local frame of a pixel is its column's frame turned
     about the column's y axis by the latitude)."""
     lat = _latitudes(h, 0, h, device)
@@ -345,7 +345,7 @@ def up_field(up: Tensor, h: int, w: int) -> Tensor:
     if up.ndim != 2 or up.shape[1] != 3:
         raise ValueError(f"up_field: expected B×3 up vectors, got {tuple(up.shape)}")
     column = to_column_frames(up[:, :, None, None].expand(-1, 3, h, w))  # u in each column's frame
-    cos_lat, sin_lat = _local_frames(h, w, up.device, up.dtype)
+    cos_lat, sin_lat = _local_frames(h, up.device, up.dtype)
     a, b, c = column.unbind(1)
     return torch.stack([a * cos_lat + c * sin_lat, b, c * cos_lat - a * sin_lat], dim=1)
 
@@ -356,7 +356,7 @@ def up_from_field(field: Tensor, weights: Tensor | None = None, iterations: int 
     if field.ndim != 4 or field.shape[1] != 3:
         raise ValueError(f"up_from_field: expected a B×3×h×w field, got {tuple(field.shape)}")
     h, w = field.shape[-2:]
-    cos_lat, sin_lat = _local_frames(h, w, field.device, field.dtype)
+    cos_lat, sin_lat = _local_frames(h, field.device, field.dtype)
     f_d, f_e, f_n = field.unbind(1)
     column = torch.stack([f_d * cos_lat - f_n * sin_lat, f_e, f_d * sin_lat + f_n * cos_lat], dim=1)
     votes = F.normalize(from_column_frames(column), dim=1, eps=_EPS).flatten(2)  # B×3×hw

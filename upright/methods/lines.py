@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import functools
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 from typing import Any
 
@@ -107,15 +108,16 @@ class HybridMethod(Method):
         self.prior.to(device)
         return self
 
-    def _zenith_rule(self, small: np.ndarray, segs: Any, prior: Estimate, result: Any) -> Any:
-        """The line method's own answer (no prior) when it is sure, nearly upright and the prior is unsure.
+    def _zenith_rule(self, line_alone: Callable[[], Any], prior: Estimate, result: Any) -> Any:
+        """The line method's own answer (no prior; ``line_alone()``, computed once per image) when it is sure,
+        nearly upright and the prior is unsure.
 
         Within 45° of total tilt the line method's choice of the axis nearest the camera's zenith is exact,
         whatever the prior says; a network that is wrong and unsure (confidence < 0.5) must not override it.
         """
         if self.zenith_rule_deg is None or prior.confidence >= 0.5:
             return None
-        alone = _estimate_from_segments(small, segs, self.config)
+        alone = line_alone()
         if alone is None or alone.confidence < 0.5 or alone.up[2] < np.cos(np.radians(self.zenith_rule_deg)):
             return None
         if not result.fallback and float(np.degrees(np.arccos(np.clip(result.up @ alone.up, -1.0, 1.0)))) < 3.0:
@@ -136,7 +138,9 @@ class HybridMethod(Method):
             centres.insert(0, initial)
         return centres
 
-    def _settle(self, image: np.ndarray, small: np.ndarray, segs: Any, centre: Estimate) -> tuple[Any, float]:
+    def _settle(
+        self, image: np.ndarray, segs: Any, line_alone: Callable[[], Any], centre: Estimate
+    ) -> tuple[Any, float]:
         """(the line choice around one centre, the σ it used); ``result.fallback`` when nothing qualified."""
         sigma = centre.sigma_deg if np.isfinite(centre.sigma_deg) else 10.0
         skyline = []
@@ -145,7 +149,7 @@ class HybridMethod(Method):
             if sky is not None:
                 skyline.append(_Candidate(sky.up, "skyline", sky.support, sky.points, sky.strength))
         result = choose_with_prior(segs, centre.up, sigma, self.max_radius_deg, self.config, skyline)
-        alone = self._zenith_rule(small, segs, centre, result)
+        alone = self._zenith_rule(line_alone, centre, result)
         return (alone if alone is not None else result), sigma
 
     def estimate(self, images: Sequence[np.ndarray]) -> list[Estimate]:
@@ -156,8 +160,9 @@ class HybridMethod(Method):
                 out.append(prior)
                 continue
             small, segs = _segments(image, self.config)
+            line_alone = functools.cache(functools.partial(_estimate_from_segments, small, segs, self.config))
             for centre in self._centres(prior):
-                result, sigma = self._settle(image, small, segs, centre)
+                result, sigma = self._settle(image, segs, line_alone, centre)
                 if not result.fallback:
                     break
             extra = {**prior.extra, "prior_pitch": centre.pitch, "prior_roll": centre.roll, "prior_sigma_deg": sigma}

@@ -40,7 +40,10 @@ from upright.geometry import (
 from upright.methods.base import Estimate, Method
 from upright.methods.calibration import Calibration
 
-__all__ = ["NetworkMethod", "copy_rotations", "robust_mean", "angles_from_lut"]
+__all__ = ["READOUTS", "NetworkMethod", "copy_rotations", "robust_mean", "angles_from_lut"]
+
+#: where a network's up vector can be read (``NetworkMethod(readout=…)``, ``--readout``)
+READOUTS = ("auto", "angle", "field", "lut")
 
 
 def angles_from_lut(lut: Tensor) -> Tensor:
@@ -185,7 +188,7 @@ class NetworkMethod(Method):
         outputs = self._outputs(erp)
         if self.readout == "field":
             return up_from_field(outputs["field"].double()).cpu()
-        angles = outputs["angles"] if "angles" in outputs else angles_from_lut(outputs["lut"].float())
+        angles = outputs["angles"] if self.readout == "angle" else angles_from_lut(outputs["lut"].float())
         return up_vector(angles[:, 0].float(), angles[:, 1].float()).double().cpu()
 
     def _ensemble_up(self, erp: Tensor) -> tuple[np.ndarray, np.ndarray]:
