@@ -31,4 +31,5 @@ seed: 100
 train: true
 test: true
 ckpt_path: null         # resume training from this checkpoint
+init_weights: null      # start the network from these weights (checkpoint or shipped .pt): fine-tuning, fresh optimiser
 print_metrics: true

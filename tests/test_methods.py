@@ -307,6 +307,28 @@ def test_a_refining_network_method_keeps_its_unrefined_answer() -> None:
     assert 0.0 <= refined.extra["initial_confidence"] <= 1.0 and refined.extra["initial_sigma_deg"] > 0
 
 
+class BiasedSpotNet(SpotNet):
+    """SpotNet answering 8° too much pitch: a network with a bias of its own."""
+
+    def forward(self, erp: torch.Tensor, cube: torch.Tensor) -> dict[str, torch.Tensor]:
+        angles = super().forward(erp, cube)["angles"]
+        return {"angles": angles + torch.tensor([8.0, 0.0])}
+
+
+def test_a_refiner_network_estimates_the_residual_of_the_refinement_steps() -> None:
+    upright = _zenith_dot(64)
+    image = (tilt(upright, 20.0, 10.0)[0].permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    truth = up_vector(20.0, 10.0).double().numpy()
+    own = NetworkMethod(network=BiasedSpotNet(64), refine_steps=1)
+    assert own.refiner is own  # "auto" with a network that is not the shipped one: refine with itself
+    refined = NetworkMethod(network=BiasedSpotNet(64), refine_steps=1, refiner=SpotNet(64))
+    (biased,), (exact,) = own.estimate([image]), refined.estimate([image])
+    assert _angle(biased.up, truth) > 6.0  # its own bias comes back in the residual
+    assert _angle(exact.up, truth) < 1.0  # the refiner reads the residual of the biased answer exactly
+    assert _angle(exact.extra["initial_up"], truth) > 6.0  # the unrefined answer is the first network's
+    assert "refiner=" in repr(refined)
+
+
 def test_the_skyline_candidate_can_answer_in_the_hybrid() -> None:
     # A line-less open landscape: with the skyline on, the hybrid answers from it (its support is the arc the
     # boundary covers, not its [0, 1] strength, which never met the support bar); off (the default), the prior.

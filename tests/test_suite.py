@@ -183,6 +183,33 @@ def test_eval_scores_a_checkpoint_with_corruptions(trained_run, tmp_path):
 
 
 @pytest.mark.slow
+def test_init_weights_starts_the_network_from_a_checkpoint_and_refuses_another_architecture(trained_run):
+    from hydra.utils import instantiate
+
+    from upright.cli.train import init_network_weights
+
+    run_dir, _, cfg = trained_run
+    path = run_dir / "checkpoints" / "last.ckpt"
+    trained = torch.load(path, weights_only=True)["state_dict"]
+    fresh = instantiate(cfg.model)
+    assert not all(torch.equal(v, trained[f"net.{k}"]) for k, v in fresh.net.state_dict().items())
+    init_network_weights(fresh, path)
+    assert all(torch.equal(v, trained[f"net.{k}"]) for k, v in fresh.net.state_dict().items())
+    other = instantiate(compose_cfg(overrides=["debug=limit", "task=angle"]).model)  # no LUT decoder
+    with pytest.raises(ValueError, match=r"init_weights=.*last\.ckpt.*does not fit"):
+        init_network_weights(other, path)
+
+
+def test_the_refiner_experiment_fine_tunes_the_shipped_network_on_small_tilts():
+    cfg = compose_cfg(overrides=["experiment=real_cpu_fine"])
+    base = compose_cfg(overrides=["experiment=real_cpu"])
+    assert (cfg.tilts.max_pitch, cfg.tilts.max_roll) == (15, 15) and cfg.data.tilt.max_pitch == 15
+    assert Path(cfg.init_weights).name == "real_cpu.pt" and Path(cfg.init_weights).is_file()
+    assert base.init_weights is None and cfg.model.optimizer.lr < base.model.optimizer.lr
+    assert cfg.model.network == base.model.network  # the architecture the weights come from
+
+
+@pytest.mark.slow
 def test_multirun_table6_fast_dev_run(tmp_path):
     """One subprocess: the real entry point runs every row of Table VI in one multirun."""
     command = [sys.executable, str(ROOT / "train.py"), "-m", "ablation=table6", "debug=fdr", "print_metrics=false",

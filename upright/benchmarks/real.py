@@ -12,7 +12,8 @@ e.g. ``network:e8r1``), ``vp``, ``hybrid:e8r1``; ``default`` is the shipped defa
 ``upright/conf/method/hybrid.yaml``).
 
 ``--readout`` picks where a network row reads its up vector (``auto``: the up-field head when the network has
-one, else the angle head). ``--fit-calibration PATH`` fits the confidence curves
+one, else the angle head), ``--refiner`` the network of its refinement steps (``self``, or a file; default: the
+shipped refiner with the shipped weights). ``--fit-calibration PATH`` fits the confidence curves
 (:mod:`upright.methods.calibration`) on the samples of the ``network`` row with the default switches and of the
 default row, and writes them to PATH; the table of the curves is printed. Only the split named is loaded: use
 ``dev`` (never tune on a holdout split).
@@ -54,6 +55,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ckpt", default=None, help="network checkpoint (default: the shipped weights)")
     parser.add_argument("--rows", default=DEFAULT_ROWS, help=f"methods to score (default {DEFAULT_ROWS})")
     parser.add_argument("--readout", default=None, choices=READOUTS, help="network readout (default auto)")
+    parser.add_argument(
+        "--refiner", default=None, help="network of the refinement steps: self or a file (default auto)"
+    )
     parser.add_argument("--fit-calibration", default=None, metavar="PATH", help="fit confidence curves, save here")
     parser.add_argument("--json", default=None, help="also save the numbers here")
 
@@ -64,9 +68,10 @@ def _defaults() -> argparse.Namespace:
     return parser.parse_args([])
 
 
-def build_row(spec: str, ckpt: str | None, readout: str | None = None) -> Any:
-    """The method of a row spec (``network:e8r1``, ``vp``, ``hybrid:e1r0``, ``default``); ``readout``: where a
-    network row's up vector is read (:class:`~upright.methods.network.NetworkMethod`)."""
+def build_row(spec: str, ckpt: str | None, readout: str | None = None, refiner: str | None = None) -> Any:
+    """The method of a row spec (``network:e8r1``, ``vp``, ``hybrid:e1r0``, ``default``); ``readout`` and
+    ``refiner``: where a network row's up vector is read and which network refines it
+    (:class:`~upright.methods.network.NetworkMethod`)."""
     name, _, options = spec.partition(":")
     if name == "default":
         name, options = "hybrid", ""
@@ -81,7 +86,7 @@ def build_row(spec: str, ckpt: str | None, readout: str | None = None) -> Any:
         switches["ensemble"] = int(match.group(1))
     if match.group(2):
         switches["refine_steps"] = int(match.group(2))
-    return build_method(config, checkpoint=ckpt, readout=readout, **switches)
+    return build_method(config, checkpoint=ckpt, readout=readout, refiner=refiner, **switches)
 
 
 def _split_files(root: Path, split: str) -> list[Path]:
@@ -145,7 +150,7 @@ def run(args: argparse.Namespace | None = None) -> dict:
     result: dict[str, Any] = {"rows": {}, "samples": len(samples)}
     table, per_sample = [], {}
     for spec in [r.strip() for r in args.rows.split(",") if r.strip()]:
-        method = build_row(spec, args.ckpt, args.readout)
+        method = build_row(spec, args.ckpt, args.readout, args.refiner)
         start = time.perf_counter()
         estimates = []
         for k in range(0, len(samples), 8):

@@ -77,6 +77,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="where the network's up vector is read (default auto: its up-field head if any, else its angle head)",
     )
     parser.add_argument(
+        "--refiner",
+        default=None,
+        metavar="self|PATH",
+        help="network of the refinement steps (default: the shipped refiner with the shipped weights, else the "
+        "network itself; self = the network itself; or a checkpoint)",
+    )
+    parser.add_argument(
         "--mode",
         choices=("angle", "lut"),
         default="angle",
@@ -218,9 +225,10 @@ def run(args: argparse.Namespace) -> int:
         "ensemble": args.ensemble,
         "refine_steps": args.refine_steps,
         "readout": args.readout,
+        "refiner": args.refiner,
     }
     if method == "vp" and any(v is not None for v in network_options.values()):
-        _error("--method vp is training-free: --ckpt, --ensemble, --refine-steps and --readout do not apply")
+        _error("--method vp is training-free: --ckpt, --ensemble, --refine-steps, --readout and --refiner do not apply")
         return EXIT_USAGE
     if args.batch_size < 1:
         _error(f"--batch-size must be at least 1, got {args.batch_size}")

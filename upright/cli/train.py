@@ -291,6 +291,29 @@ def save_final_weights(trainer: Any) -> None:
                 trainer.save_checkpoint(str(Path(callback.dirpath) / "last.ckpt"))
 
 
+def init_network_weights(model: Any, path: str | Path) -> None:
+    """Start ``model.net`` from the weights of a checkpoint or shipped weights file (fine-tuning).
+
+    Unlike ``ckpt_path`` (resume), the optimiser, schedule and step count start fresh. The file's network must
+    have the same architecture and input size; otherwise ``ValueError`` names the file and the mismatch.
+    """
+    from upright.api import load_checkpoint
+
+    source, _ = load_checkpoint(path)
+    have, want = source.state_dict(), model.net.state_dict()
+    missing, extra = sorted(set(want) - set(have)), sorted(set(have) - set(want))
+    shapes = [k for k in set(want) & set(have) if want[k].shape != have[k].shape]
+    if missing or extra or shapes:
+        detail = "; ".join(
+            f"{label}: {', '.join(keys[:4])}{' …' if len(keys) > 4 else ''}"
+            for label, keys in (("missing", missing), ("unexpected", extra), ("other shapes", sorted(shapes)))
+            if keys
+        )
+        raise ValueError(f"init_weights={path}: its network does not fit the configured one ({detail})")
+    model.net.load_state_dict(have)
+    log.info("network initialised from %s", path)
+
+
 def run(cfg: DictConfig) -> dict[str, float]:
     """Train (and test) one configuration; returns the metrics also written to ``metrics.json``."""
     import lightning as L
@@ -305,6 +328,8 @@ def run(cfg: DictConfig) -> dict[str, float]:
     output_dir = prepare_run_dir(cfg)
     data = instantiate(cfg.data, manifest_dir=str(output_dir))
     model = instantiate(cfg.model)
+    if cfg.get("init_weights"):
+        init_network_weights(model, cfg.init_weights)
     callbacks = instantiate_dict(cfg.get("callbacks"))
     loggers = instantiate_loggers(cfg, output_dir)
     trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)

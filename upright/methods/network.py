@@ -10,7 +10,9 @@
   4× the network's input size, then area-resized), estimate the residual tilt of the nearly upright result
   and compose: u ← R(u)·u_residual. The network is most accurate near upright, so each step shrinks the error.
   The unrefined answer is kept in the estimate's ``extra`` (``initial_up``, ``initial_confidence``,
-  ``initial_sigma_deg``: the same calibration read at the first pass's spread).
+  ``initial_sigma_deg``: the same calibration read at the first pass's spread). The residual may come from a
+  second network (``refiner``): the shipped model has one fine-tuned on nearly upright panoramas, which a network
+  trained on tilts uniform over ±90° has almost never seen.
 
 The network sees the ORIGINAL panorama resized (area interpolation) to its input size ``h × 2h``.
 """
@@ -116,6 +118,10 @@ class NetworkMethod(Method):
         batch_size: panoramas per network call.
         readout: where the up vector is read: ``"auto"`` (the up-field head when the network has one, else
             the angle head, else the LUT), ``"angle"``, ``"field"`` or ``"lut"``.
+        refiner: the network of the refinement steps: ``"auto"`` (the shipped refinement network,
+            :func:`upright.weights.shipped_refiner`, when this is the shipped model and it is installed; else
+            this network), ``"self"`` (this network), a checkpoint / weights file or a network module (read at
+            its own ``auto`` readout, with the same ensemble).
     """
 
     name = "network"
@@ -132,13 +138,15 @@ class NetworkMethod(Method):
         device: str | torch.device | None = "cpu",
         batch_size: int = 16,
         readout: str = "auto",
+        refiner: str | Path | torch.nn.Module = "auto",
     ) -> None:
         from upright.api import load_checkpoint, resolve_device
-        from upright.weights import shipped_calibration, shipped_weights
+        from upright.weights import shipped_calibration, shipped_refiner, shipped_weights
 
         if ensemble < 1 or refine_steps < 0:
             raise ValueError(f"ensemble must be >= 1 and refine_steps >= 0, got {ensemble}, {refine_steps}")
         self.source = "network module"
+        shipped = network is None and checkpoint is None
         if network is None:
             path = Path(checkpoint) if checkpoint is not None else shipped_weights()
             network, _ = load_checkpoint(path)
@@ -171,12 +179,23 @@ class NetworkMethod(Method):
             present = [name for name, ok in has.items() if ok]
             raise ValueError(f"{self.source}: readout={readout!r} is not available; this network has {present}")
         self.readout = readout
+        if refiner == "auto":
+            refiner = (shipped_refiner() if shipped else None) or "self"
+        self.refiner: NetworkMethod = self
+        if isinstance(refiner, torch.nn.Module) or str(refiner) != "self":
+            module = refiner if isinstance(refiner, torch.nn.Module) else None
+            path = None if module is not None else refiner
+            self.refiner = NetworkMethod(
+                path, network=module, ensemble=ensemble, device=self.device, batch_size=batch_size, refiner="self"
+            )
 
     def to(self, device: str | torch.device) -> NetworkMethod:
         from upright.api import resolve_device
 
         self.device = resolve_device(device)
         self.network.to(self.device)
+        if self.refiner is not self:
+            self.refiner.to(self.device)
         return self
 
     # -- network calls -----------------------------------------------------------------------------------------
@@ -226,8 +245,9 @@ class NetworkMethod(Method):
             steps = []
             if self.refine_steps:
                 fine = self._as_float(images, 4 * h, self.device)
+                refiner = self.refiner
                 for _ in range(self.refine_steps):
-                    residual, spreads = self._ensemble_up(self._corrected_inputs(fine, ups))
+                    residual, spreads = refiner._ensemble_up(refiner._corrected_inputs(fine, ups))
                     rotations = rotation_matrix(*up_vector_to_angles(torch.as_tensor(ups)).unbind(-1)).numpy()
                     new = np.einsum("bij,bj->bi", rotations, residual)
                     steps.append(np.degrees(np.arccos(np.clip((new * ups).sum(-1), -1.0, 1.0))))
@@ -266,5 +286,6 @@ class NetworkMethod(Method):
     def __repr__(self) -> str:
         return (
             f"NetworkMethod({self.source!r}, img_height={self.img_height}, ensemble={self.ensemble}, "
-            f"refine_steps={self.refine_steps}, readout={self.readout!r}, device={str(self.device)!r})"
+            f"refine_steps={self.refine_steps}, readout={self.readout!r}, "
+            f"refiner={'self' if self.refiner is self else self.refiner.source!r}, device={str(self.device)!r})"
         )

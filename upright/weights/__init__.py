@@ -1,7 +1,8 @@
 """The weights shipped inside the package: the real-photo model of ``python train.py experiment=real_cpu``.
 
-``real_cpu.pt`` holds only the network's state dict and its plain-data hyper-parameters (loadable with
-``torch.load(weights_only=True)``), ``real_cpu.calibration.json`` the confidence curves fitted for it, and
+``real_cpu.pt`` and ``real_cpu_fine.pt`` (the network of its refinement steps, ``experiment=real_cpu_fine``)
+hold only a network's state dict and its plain-data hyper-parameters (loadable with
+``torch.load(weights_only=True)``), ``real_cpu.calibration.json`` the confidence curves fitted for the pair, and
 ``MODEL_CARD.md`` the data, command, revision, training time and metrics. :func:`strip_checkpoint` makes such a
 file from a training checkpoint (``upright ship-weights CKPT``).
 """
@@ -13,9 +14,18 @@ from pathlib import Path
 
 import torch
 
-__all__ = ["SHIPPED", "shipped_calibration", "shipped_weights", "strip_checkpoint"]
+__all__ = [
+    "SHIPPED",
+    "SHIPPED_REFINER",
+    "shipped_calibration",
+    "shipped_refiner",
+    "shipped_weights",
+    "strip_checkpoint",
+]
 
 SHIPPED = "real_cpu"
+#: the network of the shipped model's refinement steps: real_cpu fine-tuned on nearly upright panoramas
+SHIPPED_REFINER = "real_cpu_fine"
 
 
 def _file(name: str) -> Path:
@@ -32,6 +42,12 @@ def shipped_weights() -> Path:
             "or pass a checkpoint (--ckpt PATH)"
         )
     return path
+
+
+def shipped_refiner() -> Path | None:
+    """Path of the shipped refinement network (``experiment=real_cpu_fine``), or None when it is absent."""
+    path = _file(f"{SHIPPED_REFINER}.pt")
+    return path if path.is_file() else None
 
 
 def shipped_calibration() -> Path | None:

@@ -12,6 +12,7 @@ prior:
   device: cpu
   batch_size: 16
   readout: auto
+  refiner: auto
 vp: {}
 max_radius_deg: 45.0
 initial_first: true     # seek the lines around the unrefined ensemble answer first, then the refined one

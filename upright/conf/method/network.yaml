@@ -9,3 +9,4 @@ generate: false         # also the network's generated upright image (mode=lut; 
 device: cpu
 batch_size: 16
 readout: auto           # where the up vector is read: auto (the up-field head if any, else the angle head)
+refiner: auto           # network of the refinement steps: auto (the shipped refiner for the shipped model), self, or a file
