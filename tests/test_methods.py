@@ -22,7 +22,7 @@ from upright.methods import (
     build_method,
     method_config,
 )
-from upright.methods.calibration import fit_curve, isotonic
+from upright.methods.calibration import Curve, fit_curve, isotonic
 from upright.methods.network import _apply_copy, copy_rotations, robust_mean
 from upright.synthetic import render
 
@@ -394,6 +394,27 @@ def test_benchmark_real_scores_every_image_of_several_folders(tmp_path) -> None:
     (tmp_path / "a" / "SPLITS.md").write_text("## dev\n- room_1\n")
     args.root, args.split = str(tmp_path / "a"), "dev"
     assert run(args)["samples"] == 1
+    # the calibration fit gives the refining network's unrefined answers a curve of their own
+    args.rows, args.fit_calibration = "network:e8r1", str(tmp_path / "calibration.json")
+    run(args)
+    curves = Calibration.load(tmp_path / "calibration.json").curves
+    assert {"network", "network_initial"} <= set(curves) and curves["network_initial"].samples == 1
+
+
+def test_the_unrefined_answer_reads_its_own_calibration_curve() -> None:
+    upright = _zenith_dot(64)
+    image = (tilt(upright, 20.0, 10.0)[0].permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    refined_curve, initial_curve = (
+        Curve([-1.0, 0.0], [0.9, 0.9], [1.0, 1.0]),
+        Curve([-1.0, 0.0], [0.2, 0.2], [9.0, 9.0]),
+    )
+    both = Calibration({"network": refined_curve, "network_initial": initial_curve})
+    (estimate,) = NetworkMethod(network=SpotNet(64), ensemble=2, refine_steps=1, calibration=both).estimate([image])
+    assert estimate.confidence == pytest.approx(0.9) and estimate.extra["initial_confidence"] == pytest.approx(0.2)
+    assert estimate.extra["initial_sigma_deg"] == pytest.approx(9.0) and "initial_score" in estimate.extra
+    only = Calibration({"network": refined_curve})  # an older calibration file: the network curve for both
+    (estimate,) = NetworkMethod(network=SpotNet(64), ensemble=2, refine_steps=1, calibration=only).estimate([image])
+    assert estimate.extra["initial_confidence"] == pytest.approx(0.9)
 
 
 class LutSpotNet(SpotNet):

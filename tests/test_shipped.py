@@ -13,17 +13,17 @@ from upright import Corrector
 from upright.geometry import tilt, up_vector
 from upright.methods import Calibration, NetworkMethod
 from upright.synthetic import render
-from upright.weights import shipped_calibration, shipped_weights
+from upright.weights import shipped_calibration, shipped_refiner, shipped_weights
 
 
-@functools.lru_cache(maxsize=1)
-def _samples(n: int = 24, height: int = 128) -> tuple[list[np.ndarray], np.ndarray]:
-    """Held-out synthetic scenes (seed 7, never trained on: training used seed 0) with known ±30° tilts."""
+@functools.lru_cache(maxsize=2)
+def _samples(n: int = 24, height: int = 128, limit: float = 30.0) -> tuple[list[np.ndarray], np.ndarray]:
+    """Held-out synthetic scenes (seed 7, never trained on: training used seed 0) with known tilts in ±limit°."""
     rng = np.random.default_rng(3)
     images, ups = [], []
     for k in range(n):
         upright = torch.from_numpy(render(k, seed=7, height=height)).permute(2, 0, 1)[None].float() / 255.0
-        pitch, roll = (float(v) for v in rng.uniform(-30.0, 30.0, 2))
+        pitch, roll = (float(v) for v in rng.uniform(-limit, limit, 2))
         tilted = tilt(upright, pitch, roll)[0].clamp(0, 1).mul(255).round().to(torch.uint8)
         images.append(tilted.permute(1, 2, 0).numpy().copy())
         ups.append(up_vector(pitch, roll).double().numpy())
@@ -44,6 +44,21 @@ def test_shipped_weights_are_small_plain_data_and_recover_known_tilts() -> None:
     errors = _errors(NetworkMethod(ensemble=1, refine_steps=0).estimate(images), ups)
     assert np.median(errors) < 5.0, errors
     assert (errors < 10.0).mean() >= 0.8, errors
+
+
+def test_the_shipped_refiner_is_small_plain_data_used_by_default_and_precise_near_upright() -> None:
+    path = shipped_refiner()
+    assert path is not None and path.stat().st_size + shipped_weights().stat().st_size <= 25 * 2**20
+    data = torch.load(path, map_location="cpu", weights_only=True)
+    assert set(data) == {"state_dict", "hyper_parameters"}
+    method = NetworkMethod(ensemble=1, refine_steps=1)
+    assert method.refiner is not method and method.refiner.source == str(path)
+    assert NetworkMethod(ensemble=1, refine_steps=1, refiner="self").refiner.source == str(shipped_weights())
+    # Nearly upright panoramas, which the refiner was fine-tuned for and the ±90°-trained network rarely saw.
+    images, ups = _samples(limit=5.0)
+    coarse = _errors(NetworkMethod(ensemble=1, refine_steps=0).estimate(images), ups)
+    fine = _errors(method.refiner.estimate(images), ups)
+    assert np.median(fine) < np.median(coarse), (np.median(fine), np.median(coarse))
 
 
 def test_the_default_corrector_needs_no_checkpoint() -> None:

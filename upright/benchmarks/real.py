@@ -39,7 +39,7 @@ from upright.data.io import find_images
 from upright.geometry import tilt, up_vector
 from upright.methods import Calibration, build_method, method_config
 from upright.methods.calibration import fit_curve
-from upright.methods.network import READOUTS
+from upright.methods.network import INITIAL_SOURCE, READOUTS
 
 DEFAULT_ROWS = "network:e1r0,network:e8r0,network:e1r1,network:e8r1,vp,hybrid:e1r0,default"
 
@@ -142,6 +142,17 @@ def _errors(estimates: list[Any], samples: list[dict[str, Any]]) -> np.ndarray:
     return np.asarray(out)
 
 
+def _initial_errors(estimates: list[Any], samples: list[dict[str, Any]]) -> list[float | None]:
+    """Errors of a refining network's unrefined answers (``extra["initial_up"]``); None where there is none."""
+    out: list[float | None] = []
+    for estimate, sample in zip(estimates, samples, strict=True):
+        initial = estimate.extra.get("initial_up")
+        truth = up_vector(*sample["gt"]).double().numpy()
+        cosine = None if initial is None else float(np.clip(np.asarray(initial) @ truth, -1.0, 1.0))
+        out.append(None if cosine is None else float(np.degrees(np.arccos(cosine))))
+    return out
+
+
 def run(args: argparse.Namespace | None = None) -> dict:
     """Score every row; print the tables; return ``{row: {"<group>@±K": metrics}}`` (and the calibration)."""
     args = args or _defaults()
@@ -157,7 +168,7 @@ def run(args: argparse.Namespace | None = None) -> dict:
             estimates += method.estimate([s["image"] for s in samples[k : k + 8]])
         seconds = (time.perf_counter() - start) / len(samples)
         errors = _errors(estimates, samples)
-        per_sample[spec] = (estimates, errors)
+        per_sample[spec] = (estimates, errors, _initial_errors(estimates, samples))
         groups: dict[str, list[int]] = defaultdict(list)
         for i, s in enumerate(samples):
             for group in ("all", s["kind"]):
@@ -189,18 +200,26 @@ def run(args: argparse.Namespace | None = None) -> dict:
     return result
 
 
-def fit_and_save(per_sample: dict[str, tuple[list[Any], np.ndarray]], path: str) -> dict:
-    """Fit one curve per source from the ``network:e8r1``-like rows and the default row; save; print."""
+def fit_and_save(per_sample: dict[str, tuple[list[Any], np.ndarray, list[float | None]]], path: str) -> dict:
+    """Fit one curve per source from the ``network:e8r1``-like rows and the default row; save; print.
+
+    The unrefined answers of the ``network:e8r1`` row get a curve of their own, ``network_initial`` (score: the
+    negative spread of the first pass), since a refinement network's spread says something else.
+    """
     by_source: dict[str, tuple[list[float], list[float]]] = defaultdict(lambda: ([], []))
-    for spec, (estimates, errors) in per_sample.items():
+    for spec, (estimates, errors, initial_errors) in per_sample.items():
         if spec not in ("default", "network:e8r1"):
             continue
-        for estimate, error in zip(estimates, errors, strict=True):
+        for estimate, error, initial_error in zip(estimates, errors, initial_errors, strict=True):
             if not estimate.answered or "score" not in estimate.extra:
                 continue
             scores, errs = by_source[estimate.source]
             scores.append(float(estimate.extra["score"]))
             errs.append(float(error))
+            if spec == "network:e8r1" and initial_error is not None and "initial_score" in estimate.extra:
+                scores, errs = by_source[INITIAL_SOURCE]
+                scores.append(float(estimate.extra["initial_score"]))
+                errs.append(initial_error)
     calibration = Calibration(
         {source: fit_curve(s, e) for source, (s, e) in by_source.items()},
         "fitted by `upright benchmark real --fit-calibration` on the seeded tilts of the real dev split",

@@ -9,8 +9,9 @@
 * **Iterative refinement** (``refine_steps=n``): correct the panorama by the estimate (angle compensation at
   4× the network's input size, then area-resized), estimate the residual tilt of the nearly upright result
   and compose: u ← R(u)·u_residual. The network is most accurate near upright, so each step shrinks the error.
-  The unrefined answer is kept in the estimate's ``extra`` (``initial_up``, ``initial_confidence``,
-  ``initial_sigma_deg``: the same calibration read at the first pass's spread). The residual may come from a
+  The unrefined answer is kept in the estimate's ``extra`` (``initial_up``, ``initial_score``,
+  ``initial_confidence``, ``initial_sigma_deg``: the calibration curve ``network_initial`` read at the first
+  pass's spread, or the ``network`` curve where a calibration has none). The residual may come from a
   second network (``refiner``): the shipped model has one fine-tuned on nearly upright panoramas, which a network
   trained on tilts uniform over ±90° has almost never seen.
 
@@ -42,7 +43,10 @@ from upright.geometry import (
 from upright.methods.base import Estimate, Method
 from upright.methods.calibration import Calibration
 
-__all__ = ["READOUTS", "NetworkMethod", "copy_rotations", "robust_mean", "angles_from_lut"]
+__all__ = ["INITIAL_SOURCE", "READOUTS", "NetworkMethod", "copy_rotations", "robust_mean", "angles_from_lut"]
+
+#: the calibration curve of a refining network's unrefined answer (falls back to ``network`` where absent)
+INITIAL_SOURCE = "network_initial"
 
 #: where a network's up vector can be read (``NetworkMethod(readout=…)``, ``--readout``)
 READOUTS = ("auto", "angle", "field", "lut")
@@ -267,8 +271,11 @@ class NetworkMethod(Method):
             if steps:
                 extra["refine_step_deg"] = [float(s[b]) for s in steps]
                 # the unrefined ensemble answer, for a hybrid that seeks line evidence around it first
-                initial_confidence, initial_sigma = self.calibration("network", -float(initial_spreads[b]))
+                initial_score = -float(initial_spreads[b])
+                curve = INITIAL_SOURCE if INITIAL_SOURCE in self.calibration.curves else "network"
+                initial_confidence, initial_sigma = self.calibration(curve, initial_score)
                 extra["initial_up"] = [float(v) for v in initial[b]]
+                extra["initial_score"] = initial_score
                 extra["initial_confidence"] = float(initial_confidence)
                 extra["initial_sigma_deg"] = float(initial_sigma)
             results.append(
