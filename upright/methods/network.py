@@ -8,12 +8,13 @@
   the raw score of the confidence.
 * **Iterative refinement** (``refine_steps=n``): correct the panorama by the estimate (angle compensation at
   4× the network's input size, then area-resized), estimate the residual tilt of the nearly upright result
-  and compose: u ← R(u)·u_residual. The network is most accurate near upright, so each step shrinks the error.
+  and compose: u ← R(u)·u_residual. Each step asks for a smaller tilt than the last, so it shrinks the error
+  where the network is precise near upright — which a network trained on tilts uniform over ±90° is not (it has
+  hardly seen such panoramas), hence the refiner below.
   The unrefined answer is kept in the estimate's ``extra`` (``initial_up``, ``initial_score``,
   ``initial_confidence``, ``initial_sigma_deg``: the calibration curve ``network_initial`` read at the first
   pass's spread, or the ``network`` curve where a calibration has none). The residual may come from a
-  second network (``refiner``): the shipped model has one fine-tuned on nearly upright panoramas, which a network
-  trained on tilts uniform over ±90° has almost never seen.
+  second network (``refiner``): the shipped model has one, itself fine-tuned on nearly upright panoramas.
 
 The network sees the ORIGINAL panorama resized (area interpolation) to its input size ``h × 2h``.
 """
@@ -125,7 +126,7 @@ class NetworkMethod(Method):
         refiner: the network of the refinement steps: ``"auto"`` (the shipped refinement network,
             :func:`upright.weights.shipped_refiner`, when this is the shipped model and it is installed; else
             this network), ``"self"`` (this network), a checkpoint / weights file or a network module (read at
-            its own ``auto`` readout, with the same ensemble).
+            its own ``auto`` readout, with the same ensemble). Loaded only when ``refine_steps > 0``.
     """
 
     name = "network"
@@ -186,7 +187,7 @@ class NetworkMethod(Method):
         if refiner == "auto":
             refiner = (shipped_refiner() if shipped else None) or "self"
         self.refiner: NetworkMethod = self
-        if isinstance(refiner, torch.nn.Module) or str(refiner) != "self":
+        if self.refine_steps and (isinstance(refiner, torch.nn.Module) or str(refiner) != "self"):
             module = refiner if isinstance(refiner, torch.nn.Module) else None
             path = None if module is not None else refiner
             self.refiner = NetworkMethod(
