@@ -237,6 +237,8 @@ def test_usage_errors_exit_2(tmp_path) -> None:
     assert main(["predict", str(tmp_path), "--out", str(tmp_path / "o"), "--method", "vp", "--ensemble", "4"]) == 2
     assert main(["predict", str(tmp_path), "--out", str(tmp_path / "o"), "--ckpt", str(tmp_path / "no.ckpt")]) == 2
     assert main(["predict", str(tmp_path), "--out", str(tmp_path / "o"), "--method", "vp", "--mode", "lut"]) == 2
+    assert main(["predict", str(tmp_path), "--out", str(tmp_path / "o"), "--method", "vp", "--refiner", "self"]) == 2
+    assert main(["predict", str(tmp_path), "--out", str(tmp_path / "o"), "--refiner", str(tmp_path / "no.pt")]) == 2
 
 
 # -- the Python API ------------------------------------------------------------------------------------------------
