@@ -198,6 +198,13 @@ def test_init_weights_starts_the_network_from_a_checkpoint_and_refuses_another_a
     other = instantiate(compose_cfg(overrides=["debug=limit", "task=angle"]).model)  # no LUT decoder
     with pytest.raises(ValueError, match=r"init_weights=.*last\.ckpt.*does not fit"):
         init_network_weights(other, path)
+    # a head the file does not have (the up-field head) starts fresh; everything else comes from the file
+    overrides = ["debug=limit", "task=joint", "branches=full", "model.network.up_field=true"]
+    with_field = instantiate(compose_cfg(overrides=overrides).model)
+    init_network_weights(with_field, path)
+    state = with_field.net.state_dict()
+    assert all(torch.equal(state[k[4:]], v) for k, v in trained.items() if k.startswith("net."))
+    assert any(k.startswith("heads.field.") for k in state) and not any(".field." in k for k in trained)
 
 
 def test_the_refiner_experiment_fine_tunes_the_shipped_network_on_small_tilts():

@@ -295,13 +295,17 @@ def init_network_weights(model: Any, path: str | Path) -> None:
     """Start ``model.net`` from the weights of a checkpoint or shipped weights file (fine-tuning).
 
     Unlike ``ckpt_path`` (resume), the optimiser, schedule and step count start fresh. The file's network must
-    have the same architecture and input size; otherwise ``ValueError`` names the file and the mismatch.
+    have the same architecture and input size, except for whole heads it does not have (e.g. the up-field head
+    added to an angle network), which keep their fresh initialisation; otherwise ``ValueError`` names the file
+    and the mismatch.
     """
     from upright.api import load_checkpoint
 
     source, _ = load_checkpoint(path)
     have, want = source.state_dict(), model.net.state_dict()
-    missing, extra = sorted(set(want) - set(have)), sorted(set(have) - set(want))
+    heads_there = {k.split(".")[1] for k in have if k.startswith("heads.")}
+    new_heads = {k for k in set(want) - set(have) if k.startswith("heads.") and k.split(".")[1] not in heads_there}
+    missing, extra = sorted(set(want) - set(have) - new_heads), sorted(set(have) - set(want))
     shapes = [k for k in set(want) & set(have) if want[k].shape != have[k].shape]
     if missing or extra or shapes:
         detail = "; ".join(
@@ -310,8 +314,9 @@ def init_network_weights(model: Any, path: str | Path) -> None:
             if keys
         )
         raise ValueError(f"init_weights={path}: its network does not fit the configured one ({detail})")
-    model.net.load_state_dict(have)
-    log.info("network initialised from %s", path)
+    model.net.load_state_dict(have, strict=not new_heads)
+    fresh = sorted({k.split(".")[1] for k in new_heads})
+    log.info("network initialised from %s%s", path, f" (new heads, initialised fresh: {fresh})" if fresh else "")
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
