@@ -131,26 +131,23 @@ def _tilted_sets(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[s
     return samples, names
 
 
+def _error_deg(up: Any, sample: dict[str, Any]) -> float:
+    """Geodesic angle (degrees) between an up vector and the sample's true one."""
+    truth = up_vector(*sample["gt"]).double().numpy()
+    return float(np.degrees(np.arccos(np.clip(np.asarray(up) @ truth, -1.0, 1.0))))
+
+
 def _errors(estimates: list[Any], samples: list[dict[str, Any]]) -> np.ndarray:
-    out = []
-    for estimate, sample in zip(estimates, samples, strict=True):
-        if not estimate.answered:
-            out.append(180.0)
-            continue
-        truth = up_vector(*sample["gt"]).double().numpy()
-        out.append(float(np.degrees(np.arccos(np.clip(np.asarray(estimate.up) @ truth, -1.0, 1.0)))))
-    return np.asarray(out)
+    """Per-sample errors; a declined sample counts 180°."""
+    return np.asarray([_error_deg(e.up, s) if e.answered else 180.0 for e, s in zip(estimates, samples, strict=True)])
 
 
 def _initial_errors(estimates: list[Any], samples: list[dict[str, Any]]) -> list[float | None]:
     """Errors of a refining network's unrefined answers (``extra["initial_up"]``); None where there is none."""
-    out: list[float | None] = []
-    for estimate, sample in zip(estimates, samples, strict=True):
-        initial = estimate.extra.get("initial_up")
-        truth = up_vector(*sample["gt"]).double().numpy()
-        cosine = None if initial is None else float(np.clip(np.asarray(initial) @ truth, -1.0, 1.0))
-        out.append(None if cosine is None else float(np.degrees(np.arccos(cosine))))
-    return out
+    return [
+        None if e.extra.get("initial_up") is None else _error_deg(e.extra["initial_up"], s)
+        for e, s in zip(estimates, samples, strict=True)
+    ]
 
 
 def run(args: argparse.Namespace | None = None) -> dict:
