@@ -335,7 +335,10 @@ def test_two_process_cpu_ddp_run_gives_the_keys_and_samples_of_one_process(tmp_p
     common = ["debug=limit", "print_metrics=false", "logger=csv"]
     command = [sys.executable, str(ROOT / "train.py"), *common, "trainer=ddp", "trainer.accelerator=cpu",
                "trainer.devices=2", f"hydra.run.dir={tmp_path / 'ddp'}"]  # fmt: skip
-    result = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    for _ in range(2):  # gloo's localhost TCP pair now and then drops at the first broadcast: one retry
+        result = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+        if result.returncode == 0 or "Connection closed by peer" not in result.stderr:
+            break
     assert result.returncode == 0, result.stderr[-3000:]
     from upright.cli.train import run
 
