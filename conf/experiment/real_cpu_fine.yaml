@@ -3,7 +3,7 @@
 # the real_cpu network fine-tuned on nearly upright panoramas (tilts uniform in ±15° per angle). A network
 # trained on tilts uniform in ±90° per angle has almost never seen a panorama within a few degrees of upright
 # (P(|tilt| < 5°) ≈ 0.2 %) and is least precise exactly there, where a refinement step asks it for the residual
-# tilt. NetworkMethod(refine_checkpoint=…) runs it in the refinement steps. About ½ hour on 2 CPU cores.
+# tilt. NetworkMethod(refiner=…) runs it in the refinement steps. About ½ hour on 2 CPU cores.
 #   python train.py experiment=real_cpu_fine
 defaults:
   - real_cpu

@@ -187,12 +187,11 @@ class NetworkMethod(Method):
         if refiner == "auto":
             refiner = (shipped_refiner() if shipped else None) or "self"
         self.refiner: NetworkMethod = self
-        if self.refine_steps and (isinstance(refiner, torch.nn.Module) or str(refiner) != "self"):
-            module = refiner if isinstance(refiner, torch.nn.Module) else None
-            path = None if module is not None else refiner
-            self.refiner = NetworkMethod(
-                path, network=module, ensemble=ensemble, device=self.device, batch_size=batch_size, refiner="self"
-            )
+        same = {"ensemble": ensemble, "device": self.device, "batch_size": batch_size, "refiner": "self"}
+        if self.refine_steps and isinstance(refiner, torch.nn.Module):
+            self.refiner = NetworkMethod(network=refiner, **same)
+        elif self.refine_steps and str(refiner) != "self":
+            self.refiner = NetworkMethod(refiner, **same)
 
     def to(self, device: str | torch.device) -> NetworkMethod:
         from upright.api import resolve_device
