@@ -278,6 +278,21 @@ def test_an_unsure_prior_yields_to_a_sure_nearly_upright_line_answer() -> None:
     assert off.source == "prior"
 
 
+def test_the_zenith_rule_does_not_take_a_horizontal_axis_of_a_steeply_tilted_camera() -> None:
+    # Tilted 60°/60° (about 76° in all), a horizontal axis of the room lies 20° from the camera's zenith, where
+    # the line method alone takes it for the vertical. A prior 8° off, unsure, must not yield to it.
+    gt = (60.0, 60.0)
+    image = (_tilted(0, "indoor", *gt).permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    truth = up_vector(*gt).double().numpy()
+    (alone,) = LineMethod().estimate([image])
+    assert alone.answered and _angle(alone.up, truth) > 80.0 and alone.up[2] > math.cos(math.radians(30.0))
+    prior = FixedPrior(_offset(truth, 8.0, seed=3), confidence=0.2, sigma=5.0)
+    (guarded,) = HybridMethod(prior).estimate([image])
+    assert _angle(guarded.up, truth) < 1.0 and guarded.source == "manhattan"
+    (unguarded,) = HybridMethod(prior, zenith_rule_max_turn_deg=180.0).estimate([image])
+    assert _angle(unguarded.up, truth) > 80.0
+
+
 def test_the_hybrid_seeks_the_lines_around_the_unrefined_answer_first() -> None:
     # The refined answer walked 50° off and is sure (no radius, no zenith rule reaches the truth from it); the
     # unrefined ensemble answer, 20° off with a wide σ, admits the true vertical. Without lines the refined

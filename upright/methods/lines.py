@@ -75,6 +75,11 @@ class HybridMethod(Method):
         zenith_rule_deg: when the prior is unsure (confidence < 0.5) and the line method alone answers surely
             (confidence ≥ 0.5) with a vertical within this angle of the camera's zenith, its answer is taken
             (:meth:`_zenith_rule`); ``None`` turns that off.
+        zenith_rule_max_turn_deg: the zenith rule never moves the prior further than this. The rule's premise
+            (within 45° of total tilt the axis nearest the zenith is the vertical) fails beyond 45°: a camera
+            tilted more than 60° shows a horizontal axis of its frame within 30° of its zenith. Such an axis lies
+            nearly perpendicular to a prior that is right, and no network prior measured on the real sets was
+            off by more than 57°, so an answer this far from the prior is taken for a horizontal axis.
         initial_first: seek the line evidence first around the prior's unrefined ensemble answer (``extra
             ["initial_up"]`` of a refining :class:`~upright.methods.network.NetworkMethod`), then around its
             refined one. Refinement walks to the network's own (biased) fixed point and narrows the spread, so
@@ -92,12 +97,14 @@ class HybridMethod(Method):
         max_radius_deg: float = 45.0,
         skyline: SkylineConfig | Mapping[str, Any] | None = None,
         zenith_rule_deg: float | None = 30.0,
+        zenith_rule_max_turn_deg: float = 70.0,
         initial_first: bool = True,
         calibration: Calibration | None = None,
     ) -> None:
         self.prior = prior
         self.initial_first = bool(initial_first)
         self.zenith_rule_deg = zenith_rule_deg
+        self.zenith_rule_max_turn_deg = float(zenith_rule_max_turn_deg)
         self.skyline = skyline if isinstance(skyline, SkylineConfig | None) else SkylineConfig(**dict(skyline))
         self.network = getattr(prior, "network", None)
         self.config = _config(vp)
@@ -114,11 +121,15 @@ class HybridMethod(Method):
 
         Within 45° of total tilt the line method's choice of the axis nearest the camera's zenith is exact,
         whatever the prior says; a network that is wrong and unsure (confidence < 0.5) must not override it.
+        An answer more than ``zenith_rule_max_turn_deg`` from the prior is not taken (a horizontal axis of a
+        camera tilted beyond 60°).
         """
         if self.zenith_rule_deg is None or prior.confidence >= 0.5:
             return None
         alone = line_alone()
         if alone is None or alone.confidence < 0.5 or alone.up[2] < np.cos(np.radians(self.zenith_rule_deg)):
+            return None
+        if float(alone.up @ prior.up) < np.cos(np.radians(self.zenith_rule_max_turn_deg)):
             return None
         if not result.fallback and float(np.degrees(np.arccos(np.clip(result.up @ alone.up, -1.0, 1.0)))) < 3.0:
             return None

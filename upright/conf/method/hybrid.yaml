@@ -17,5 +17,6 @@ vp: {}
 max_radius_deg: 45.0
 initial_first: true     # seek the lines around the unrefined ensemble answer first, then the refined one
 zenith_rule_deg: 30.0   # an unsure prior yields to a sure line answer within 30° of the camera's zenith; null = off
+zenith_rule_max_turn_deg: 70.0  # ... but not to one this far from it (a horizontal axis of a camera tilted > 60°)
 skyline: null          # sky/ground boundary candidate (upright.classical.skyline.SkylineConfig fields, {} = its
                        # defaults); off: on the trainable real sets it only competed with the horizon candidate
