@@ -105,6 +105,7 @@ class NetworkSchema:
     imp_shared_projection: bool | None = None
     angle_head: AngleHead | None = None
     angle_pool: AnglePool | None = None
+    angle_grid: list[int] | None = None
     up_field: bool | None = None
     vit_mlp_dim: int | None = None
     erp_imagenet_norm: bool | None = None

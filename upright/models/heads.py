@@ -51,18 +51,21 @@ class Features(NamedTuple):
     angle: Tensor  # B×C×h×w map for the angle head (raw Cf5 of the CNN)
 
 
-def pooling(pool: str, chs: int, grid: tuple[int, int]) -> tuple[nn.Module, int]:
+def pooling(pool: str, chs: int, grid: tuple[int, int], resample: bool = False) -> tuple[nn.Module, int]:
     """The pooling of an angle head and the width of its output vector.
 
     Args:
         pool: ``"avg"`` (global average) or ``"flatten"`` (keep the h×w layout).
         chs: channels of the pooled map.
-        grid: its spatial size (h, w), used by ``"flatten"``.
+        grid: the spatial size (h, w) that ``"flatten"`` keeps.
+        resample: the map is not ``grid`` in size: area-average it to ``grid`` first (a head trained at one
+            input size then reads a network run at a multiple of it).
     """
     if pool == "avg":
         return nn.Sequential(nn.AdaptiveAvgPool2d(1), nn.Flatten(1)), chs
     if pool == "flatten":
-        return nn.Flatten(1), chs * grid[0] * grid[1]
+        flatten = nn.Sequential(nn.AdaptiveAvgPool2d(grid), nn.Flatten(1)) if resample else nn.Flatten(1)
+        return flatten, chs * grid[0] * grid[1]
     raise ValueError(f"angle_pool must be one of {ANGLE_POOLS}, got {pool!r}")
 
 
@@ -72,12 +75,13 @@ class EulerAngleHead(nn.Module):
     Args:
         chs: channels of the input map.
         pool: ``"avg"`` or ``"flatten"``.
-        grid: spatial size of the input map (for ``"flatten"``).
+        grid: spatial size that ``"flatten"`` keeps.
+        resample: the input map is not ``grid`` in size (:func:`pooling`).
     """
 
-    def __init__(self, chs: int, pool: str = "avg", grid: tuple[int, int] = (8, 16)) -> None:
+    def __init__(self, chs: int, pool: str = "avg", grid: tuple[int, int] = (8, 16), resample: bool = False) -> None:
         super().__init__()
-        self.pool, width = pooling(pool, chs, grid)
+        self.pool, width = pooling(pool, chs, grid, resample)
         self.fc = nn.Linear(width, 2)
 
     def forward(self, feats: Features) -> dict[str, Tensor]:
@@ -93,12 +97,13 @@ class UpVectorHead(nn.Module):
     Args:
         chs: channels of the input map.
         pool: ``"avg"`` or ``"flatten"``.
-        grid: spatial size of the input map (for ``"flatten"``).
+        grid: spatial size that ``"flatten"`` keeps.
+        resample: the input map is not ``grid`` in size (:func:`pooling`).
     """
 
-    def __init__(self, chs: int, pool: str = "avg", grid: tuple[int, int] = (8, 16)) -> None:
+    def __init__(self, chs: int, pool: str = "avg", grid: tuple[int, int] = (8, 16), resample: bool = False) -> None:
         super().__init__()
-        self.pool, width = pooling(pool, chs, grid)
+        self.pool, width = pooling(pool, chs, grid, resample)
         self.fc = nn.Linear(width, 3)
         with torch.no_grad():
             self.fc.bias.copy_(torch.tensor([0.0, 0.0, 1.0]))
@@ -158,10 +163,10 @@ class UpFieldHead(nn.Module):
         return {"field": torch.tanh(self.out(x))}
 
 
-def angle_head(kind: str, chs: int, pool: str, grid: tuple[int, int]) -> nn.Module:
+def angle_head(kind: str, chs: int, pool: str, grid: tuple[int, int], resample: bool = False) -> nn.Module:
     """Build the angle head ``kind`` (``"euler"`` or ``"up"``)."""
     if kind == "euler":
-        return EulerAngleHead(chs, pool, grid)
+        return EulerAngleHead(chs, pool, grid, resample)
     if kind == "up":
-        return UpVectorHead(chs, pool, grid)
+        return UpVectorHead(chs, pool, grid, resample)
     raise ValueError(f"angle_head must be one of {ANGLE_HEADS}, got {kind!r}")

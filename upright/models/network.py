@@ -257,6 +257,7 @@ _SWITCH_DEFAULTS: dict[str, Any] = {
     "imp_shared_projection": False,  # the code: one 384→512 Linear per tap; the paper: a single one
     "angle_head": "euler",  # "euler" (the paper) | "up" (up-vector head, beyond the paper)
     "angle_pool": "avg",  # "avg" (the paper) | "flatten" (keeps the spatial layout)
+    "angle_grid": None,  # (h, w) that "flatten" keeps; None = the stride-32 map of img_height
     "up_field": False,  # also a dense up-field head (beyond the paper): "field" B×3×H/4×W/4
     "erp_imagenet_norm": False,  # the code feeds the ERP in [0, 1] to the ImageNet ConvNeXt
     "cube_imagenet_norm": True,  # ... and ImageNet-normalises the cube
@@ -285,7 +286,8 @@ def build_network(
         **switches: plain values overriding the preset: ``img_height`` (H; input H×2H, cube faces H/2),
             ``circular_padding`` (``"stage1"``/``"all"``/``"none"``), ``hfm``, ``channel_attention``,
             ``ca_ratio``, ``lut_output`` (``"direct"``/``"column_rotation"``), ``imp_shared_projection``,
-            ``angle_head`` (``"euler"``/``"up"``), ``angle_pool`` (``"avg"``/``"flatten"``), ``up_field`` (also
+            ``angle_head`` (``"euler"``/``"up"``), ``angle_pool`` (``"avg"``/``"flatten"``), ``angle_grid`` ((h, w) kept by ``"flatten"``: a head trained at
+            another input size, the map area-averaged to it), ``up_field`` (also
             build :class:`~upright.models.heads.UpFieldHead`), ``vit_mlp_dim``
             (3072 code / 768 paper), ``erp_imagenet_norm``,
             ``cube_imagenet_norm``, ``ls_init``, ``pretrained_path`` and the architecture keys of
@@ -346,7 +348,8 @@ def build_network(
     heads: dict[str, nn.Module] = {}
     if use_angle:
         grid = (h // 32, h // 16)
-        heads["angle"] = angle_head(cfg["angle_head"], channels[-1], cfg["angle_pool"], grid)
+        kept = tuple(int(v) for v in cfg["angle_grid"]) if cfg["angle_grid"] is not None else grid
+        heads["angle"] = angle_head(cfg["angle_head"], channels[-1], cfg["angle_pool"], kept, kept != grid)
     if use_lut:
         heads["lut"] = LUTHead(
             channels, channel_attention=cfg["channel_attention"], ca_ratio=cfg["ca_ratio"], output=cfg["lut_output"]
