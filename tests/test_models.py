@@ -473,3 +473,22 @@ def test_column_rotation_output_starts_at_identity_and_represents_any_tilt() -> 
     torch.testing.assert_close(out, upright_lut(p, r, h, w, dtype=torch.float64))
     with pytest.raises(ValueError, match="output must be one of"):
         build_network("tiny", variant="cnn_lut", lut_output="rgb")
+
+
+def test_angle_grid_lets_a_flatten_head_read_a_network_run_at_twice_its_input() -> None:
+    # Trained at 64×128 (a 2×4 stride-32 map), built at 128×256 with angle_grid=(2, 4): every weight fits
+    # as it is, and the head reads the 4×8 map area-averaged to the 2×4 grid it was trained on.
+    small = build_network("tiny", variant="angle_only", angle_head="up", angle_pool="flatten")
+    large = build_network(
+        "tiny", variant="angle_only", angle_head="up", angle_pool="flatten", img_height=2 * H, angle_grid=[2, 4]
+    )
+    large.load_state_dict(small.state_dict(), strict=True)
+    coarse = torch.randn(3, TINY_DIMS[-1], 2, 4)
+    fine = coarse.repeat_interleave(2, dim=2).repeat_interleave(2, dim=3)  # what averages back to coarse
+    read = large.heads["angle"](Features([], fine))["up"]
+    assert torch.allclose(read, small.heads["angle"](Features([], coarse))["up"], atol=1e-6)
+    erp, cube = inputs(h=2 * H)
+    assert large(erp, cube)["up"].shape == (2, 3)
+    unfit = build_network("tiny", variant="angle_only", angle_head="up", angle_pool="flatten", img_height=2 * H)
+    with pytest.raises(RuntimeError, match="size mismatch"):
+        unfit.load_state_dict(small.state_dict())

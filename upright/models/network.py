@@ -286,10 +286,10 @@ def build_network(
         **switches: plain values overriding the preset: ``img_height`` (H; input H×2H, cube faces H/2),
             ``circular_padding`` (``"stage1"``/``"all"``/``"none"``), ``hfm``, ``channel_attention``,
             ``ca_ratio``, ``lut_output`` (``"direct"``/``"column_rotation"``), ``imp_shared_projection``,
-            ``angle_head`` (``"euler"``/``"up"``), ``angle_pool`` (``"avg"``/``"flatten"``), ``angle_grid`` ((h, w) kept by ``"flatten"``: a head trained at
-            another input size, the map area-averaged to it), ``up_field`` (also
-            build :class:`~upright.models.heads.UpFieldHead`), ``vit_mlp_dim``
-            (3072 code / 768 paper), ``erp_imagenet_norm``,
+            ``angle_head`` (``"euler"``/``"up"``), ``angle_pool`` (``"avg"``/``"flatten"``), ``angle_grid``
+            ((h, w) kept by ``"flatten"``: for a head trained at another input size, the stride-32 map is
+            area-averaged to it), ``up_field`` (also build :class:`~upright.models.heads.UpFieldHead`),
+            ``vit_mlp_dim`` (3072 code / 768 paper), ``erp_imagenet_norm``,
             ``cube_imagenet_norm``, ``ls_init``, ``pretrained_path`` and the architecture keys of
             :data:`PRESETS` (``convnext_depths``, ``convnext_dims``, ``vit_dim``, ``vit_depth``,
             ``vit_heads``, ``vit_dim_head``, ``vit_taps``).
