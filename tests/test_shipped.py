@@ -48,7 +48,7 @@ def test_shipped_weights_are_small_plain_data_and_recover_known_tilts() -> None:
 
 def test_the_shipped_refiner_is_small_plain_data_used_by_default_and_precise_near_upright() -> None:
     path = shipped_refiner()
-    assert path is not None and path.stat().st_size + shipped_weights().stat().st_size <= 25 * 2**20
+    assert path is not None and sum(f.stat().st_size for f in path.parent.glob("*.pt")) <= 25 * 2**20
     data = torch.load(path, map_location="cpu", weights_only=True)
     assert set(data) == {"state_dict", "hyper_parameters"}
     method = NetworkMethod(ensemble=1, refine_steps=1)

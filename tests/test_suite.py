@@ -216,6 +216,17 @@ def test_the_refiner_experiment_fine_tunes_the_shipped_network_on_small_tilts():
     assert cfg.model.network == base.model.network  # the architecture the weights come from
 
 
+def test_the_high_resolution_refiner_experiment_fine_tunes_the_refiner_at_twice_its_size():
+    cfg = compose_cfg(overrides=["experiment=real_cpu_fine_hr"])
+    base = compose_cfg(overrides=["experiment=real_cpu_fine"])
+    assert Path(cfg.init_weights).name == "real_cpu_fine.pt" and Path(cfg.init_weights).is_file()
+    assert cfg.data.height == 2 * base.data.height and cfg.model.network.img_height == cfg.data.height
+    # the flatten head keeps the grid it was trained on; nothing else of the architecture changes
+    assert list(cfg.model.network.angle_grid) == [base.data.height // 32, base.data.height // 16]
+    changed = {k for k in base.model.network if cfg.model.network[k] != base.model.network[k]}
+    assert changed == {"img_height", "angle_grid"} and cfg.tilts == base.tilts
+
+
 @pytest.mark.slow
 def test_multirun_table6_fast_dev_run(tmp_path):
     """One subprocess: the real entry point runs every row of Table VI in one multirun."""

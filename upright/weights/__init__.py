@@ -1,7 +1,8 @@
 """The weights shipped inside the package: the real-photo model of ``python train.py experiment=real_cpu``.
 
-``real_cpu.pt`` and ``real_cpu_fine.pt`` (the network of its refinement steps, ``experiment=real_cpu_fine``)
-hold only a network's state dict and its plain-data hyper-parameters (loadable with
+``real_cpu.pt``, ``real_cpu_fine_hr.pt`` (the network of its refinement steps, 256×512,
+``experiment=real_cpu_fine_hr``) and ``real_cpu_fine.pt`` (the 128×256 refiner that stage starts from,
+``experiment=real_cpu_fine``) hold only a network's state dict and its plain-data hyper-parameters (loadable with
 ``torch.load(weights_only=True)``), ``real_cpu.calibration.json`` the confidence curves fitted for the pair, and
 ``MODEL_CARD.md`` the data, command, revision, training time and metrics. :func:`strip_checkpoint` makes such a
 file from a training checkpoint (``upright ship-weights CKPT``).
@@ -24,8 +25,9 @@ __all__ = [
 ]
 
 SHIPPED = "real_cpu"
-#: the network of the shipped model's refinement steps: real_cpu fine-tuned on nearly upright panoramas
-SHIPPED_REFINER = "real_cpu_fine"
+#: the network of the shipped model's refinement steps: real_cpu fine-tuned on nearly upright panoramas, then at
+#: 256×512
+SHIPPED_REFINER = "real_cpu_fine_hr"
 
 
 def _file(name: str) -> Path:
@@ -45,7 +47,7 @@ def shipped_weights() -> Path:
 
 
 def shipped_refiner() -> Path | None:
-    """Path of the shipped refinement network (``experiment=real_cpu_fine``), or None when it is absent."""
+    """Path of the shipped refinement network (``experiment=real_cpu_fine_hr``), or None when it is absent."""
     path = _file(f"{SHIPPED_REFINER}.pt")
     return path if path.is_file() else None
 
