@@ -2,7 +2,8 @@
 # The refinement network at twice the input size (256×512, a pixel 0.7° instead of 1.4°): the 128×256 refiner
 # (upright/weights/real_cpu_fine.pt) fine-tuned at 256×512, its flatten angle head reading the stride-32 map
 # area-averaged to the 4×8 grid it was trained on (model.network.angle_grid), so every weight carries over.
-# About 45 minutes on 2 CPU cores (batch 16: a step costs ~1.3 s at this size).
+# 40 minutes on 2 CPU cores (batch 16: about 1.5 s per step at this size, data included). Shipped as
+# upright/weights/real_cpu_fine_hr.pt, the network of the shipped model's refinement step (see its MODEL_CARD.md).
 #   python train.py experiment=real_cpu_fine_hr
 defaults:
   - real_cpu_fine
