@@ -102,3 +102,74 @@ def test_inference_switches_do_not_hurt_on_synthetic_scenes(ensemble: int, refin
     # resampling the corrected 128×256 input, so the median may move by a fraction of a degree.
     assert switched.mean() <= plain.mean() * 1.05 + 0.1, (plain.mean(), switched.mean())
     assert np.median(switched) <= np.median(plain) + 1.0, (np.median(plain), np.median(switched))
+
+
+def test_a_calibration_beside_a_weights_file_is_used_with_it(tmp_path) -> None:
+    import shutil
+
+    from upright.weights import calibration_beside
+
+    weights = tmp_path / "mine.pt"
+    shutil.copy(shipped_weights(), weights)
+    assert NetworkMethod(weights).calibration.curves == {}  # nothing beside it: uncalibrated
+    shipped = Calibration.load(shipped_calibration())
+    shipped.save(calibration_beside(weights))
+    assert calibration_beside(weights) == tmp_path / "mine.calibration.json"
+    assert NetworkMethod(weights).calibration.curves == shipped.curves
+    calibration_beside(weights).write_text("{not json")
+    with pytest.raises(ValueError, match="mine.calibration.json: not a calibration file"):
+        NetworkMethod(weights)
+
+
+def test_reproduce_weights_plans_the_shipped_chain_each_stage_from_the_one_before(tmp_path) -> None:
+    from pathlib import Path
+
+    from upright.cli.reproduce import calibration_arguments, plan
+    from upright.weights import SHIPPED, SHIPPED_CHAIN, SHIPPED_REFINER
+
+    root = Path(__file__).resolve().parents[1]
+    stages = plan(tmp_path, ["trainer=gpu"], root, python="python")
+    assert [s.experiment for s in stages] == [e for e, _ in SHIPPED_CHAIN]
+    assert stages[0].experiment == SHIPPED and stages[-1].experiment == SHIPPED_REFINER
+    assert not any(a.startswith("init_weights=") for a in stages[0].command)
+    for before, stage in zip(stages, stages[1:], strict=False):
+        assert f"init_weights={before.weights.resolve()}" in stage.command  # not the package's file
+    for stage in stages:
+        assert stage.command[:3] == ["python", str(root / "train.py"), f"experiment={stage.experiment}"]
+        assert stage.command[-1] == "trainer=gpu" and stage.weights == tmp_path / f"{stage.experiment}.pt"
+        assert f"hydra.run.dir={(tmp_path / 'runs' / stage.experiment).resolve()}" in stage.command
+    args = calibration_arguments(tmp_path, "dev_root")
+    assert (args.ckpt, args.refiner) == (str(tmp_path / f"{SHIPPED}.pt"), str(tmp_path / f"{SHIPPED_REFINER}.pt"))
+    assert args.fit_calibration == str(tmp_path / f"{SHIPPED}.calibration.json") and args.split == "dev"
+
+
+@pytest.mark.slow
+def test_reproduce_weights_trains_the_chain_resumes_and_never_overwrites(tmp_path, capsys) -> None:
+    """The whole chain end to end at the tiny debug size (three train.py processes)."""
+    import argparse
+
+    from upright.api import load_checkpoint
+    from upright.cli.reproduce import run
+    from upright.weights import SHIPPED_CHAIN
+
+    out = tmp_path / "out"
+    tiny = ["debug=limit", "test=false", "print_metrics=false", "model.network.angle_grid=null", "logger=csv"]
+    args = argparse.Namespace(
+        out=out, overrides=tiny, root=None, dev_root=str(tmp_path / "none"), no_calibration=False, dry_run=False
+    )
+    assert run(args) == 0
+    for experiment, start in SHIPPED_CHAIN:
+        weights = out / f"{experiment}.pt"
+        assert set(torch.load(weights, weights_only=True)) == {"state_dict", "hyper_parameters"}
+        load_checkpoint(weights)
+        log = (out / "runs" / experiment / f"{experiment}.log").read_text()
+        if start is not None:
+            assert f"network initialised from {(out / f'{start}.pt').resolve()}" in log
+    assert "confidence curves: not fitted" in capsys.readouterr().out
+    stamp = {p: p.stat().st_mtime_ns for p in out.glob("*.pt")}
+    assert run(args) == 0  # all done: nothing trained or written again
+    assert {p: p.stat().st_mtime_ns for p in out.glob("*.pt")} == stamp
+    last = out / f"{SHIPPED_CHAIN[-1][0]}.pt"
+    last.unlink()  # an interrupted last stage: its run folder is there, its weights are not
+    assert run(args) == 2
+    assert "exists but" in capsys.readouterr().err and (out / "runs" / SHIPPED_CHAIN[-1][0]).is_dir()

@@ -24,6 +24,7 @@ COMMANDS = {
     "export": "upright.cli.export",
     "report": "upright.report.cli",
     "ship-weights": "upright.cli.ship",
+    "reproduce-weights": "upright.cli.reproduce",
 }
 
 

@@ -116,8 +116,10 @@ class NetworkMethod(Method):
             ``forward(erp, cube)`` returns ``angles`` and/or ``lut``).
         ensemble: K copies for rotation ensembling (1 = off).
         refine_steps: iterative refinement steps (0 = off).
-        calibration: a calibration file (JSON, :mod:`upright.methods.calibration`); by default the one shipped
-            beside the weights when they are the shipped ones, else the uncalibrated default.
+        calibration: a calibration file (JSON, :mod:`upright.methods.calibration`); by default the one beside
+            the weights, ``<stem>.calibration.json`` (:func:`upright.weights.calibration_beside`; what
+            ``upright benchmark real --fit-calibration`` writes for the shipped model and ``upright
+            reproduce-weights`` for its own), else the uncalibrated default.
         generate: also return the network's generated upright panorama (needs a LUT head).
         device: ``cpu``, ``cuda``, ``auto``, ...
         batch_size: panoramas per network call.
@@ -146,7 +148,7 @@ class NetworkMethod(Method):
         refiner: str | Path | torch.nn.Module = "auto",
     ) -> None:
         from upright.api import load_checkpoint, resolve_device
-        from upright.weights import shipped_calibration, shipped_refiner, shipped_weights
+        from upright.weights import calibration_beside, shipped_calibration, shipped_refiner, shipped_weights
 
         if ensemble < 1 or refine_steps < 0:
             raise ValueError(f"ensemble must be >= 1 and refine_steps >= 0, got {ensemble}, {refine_steps}")
@@ -156,8 +158,9 @@ class NetworkMethod(Method):
             path = Path(checkpoint) if checkpoint is not None else shipped_weights()
             network, _ = load_checkpoint(path)
             self.source = str(path)
-            if calibration is None and checkpoint is None:
-                calibration = shipped_calibration()
+            if calibration is None:  # the curves fitted for these weights, when they lie beside them
+                beside = shipped_calibration() if checkpoint is None else calibration_beside(path)
+                calibration = beside if beside is not None and beside.is_file() else None
         if isinstance(calibration, str | Path):
             calibration = Calibration.load(calibration)
         self.calibration = calibration or Calibration()

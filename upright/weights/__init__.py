@@ -17,7 +17,9 @@ import torch
 
 __all__ = [
     "SHIPPED",
+    "SHIPPED_CHAIN",
     "SHIPPED_REFINER",
+    "calibration_beside",
     "shipped_calibration",
     "shipped_refiner",
     "shipped_weights",
@@ -28,6 +30,13 @@ SHIPPED = "real_cpu"
 #: the network of the shipped model's refinement steps: real_cpu fine-tuned on nearly upright panoramas, then at
 #: 256×512
 SHIPPED_REFINER = "real_cpu_fine_hr"
+#: the trainings that make the shipped weights, in order: (experiment, the stage whose weights it starts from);
+#: ``upright reproduce-weights OUT`` runs them
+SHIPPED_CHAIN: tuple[tuple[str, str | None], ...] = (
+    (SHIPPED, None),
+    ("real_cpu_fine", SHIPPED),
+    (SHIPPED_REFINER, "real_cpu_fine"),
+)
 
 
 def _file(name: str) -> Path:
@@ -52,9 +61,16 @@ def shipped_refiner() -> Path | None:
     return path if path.is_file() else None
 
 
+def calibration_beside(weights: str | Path) -> Path:
+    """Where the confidence calibration of a weights file lies: beside it, ``<stem>.calibration.json``
+    (``real_cpu.pt`` → ``real_cpu.calibration.json``, ``last.ckpt`` → ``last.calibration.json``)."""
+    weights = Path(weights)
+    return weights.with_name(f"{weights.stem}.calibration.json")
+
+
 def shipped_calibration() -> Path | None:
     """Path of the shipped confidence calibration, or None when it is absent."""
-    path = _file(f"{SHIPPED}.calibration.json")
+    path = calibration_beside(_file(f"{SHIPPED}.pt"))
     return path if path.is_file() else None
 
 

@@ -1,0 +1,149 @@
+"""``upright reproduce-weights OUT``: make the shipped model again, every training of it in order, into OUT.
+
+Runs the trainings of :data:`upright.weights.SHIPPED_CHAIN` one after the other (``python train.py
+experiment=<stage>``, each stage started from the weights the one before it wrote into OUT, not from the
+package's), keeps each run under ``OUT/runs/<stage>/``, ships its final weights as ``OUT/<stage>.pt`` and then
+fits the confidence curves of the pair on the real dev split (``upright benchmark real --fit-calibration``,
+twice: the network's curve sets the hybrid's σ, which the second fit sees) into
+``OUT/<first stage>.calibration.json``, where :class:`~upright.methods.network.NetworkMethod` finds them beside
+the weights. Use the result with ``upright predict IN --out DIR --ckpt OUT/real_cpu.pt --refiner
+OUT/<last stage>.pt``, or copy OUT's ``.pt`` and ``.calibration.json`` files into ``upright/weights/`` to
+replace the shipped ones.
+
+Extra ``key=value`` arguments go to every training (e.g. ``trainer=gpu``, ``data.source.real_train=…``). A
+stage whose ``OUT/<stage>.pt`` exists is not trained again, so an interrupted chain goes on where it stopped,
+and no stage's run or weights are written over (nor a calibration file already there). Needs the repository
+checkout (``train.py`` and ``conf/``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+DEFAULT_DEV_ROOT = "../shared/data/real_panoramas"
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One training of the chain: its experiment, the stage it starts from (None: from scratch), its command."""
+
+    experiment: str
+    start: str | None
+    command: list[str]
+    run_dir: Path
+    weights: Path
+
+
+def plan(out: Path, overrides: list[str], root: Path, python: str = sys.executable) -> list[Stage]:
+    """The trainings that make the shipped weights into ``out``, in order (nothing is run)."""
+    from upright.weights import SHIPPED_CHAIN
+
+    stages = []
+    for experiment, start in SHIPPED_CHAIN:
+        run_dir = out / "runs" / experiment
+        command = [python, str(root / "train.py"), f"experiment={experiment}"]
+        if start is not None:
+            command.append(f"init_weights={(out / f'{start}.pt').resolve()}")
+        command += [f"hydra.run.dir={run_dir.resolve()}", *overrides]
+        stages.append(Stage(experiment, start, command, run_dir, out / f"{experiment}.pt"))
+    return stages
+
+
+def calibration_arguments(out: Path, dev_root: str) -> argparse.Namespace:
+    """The ``upright benchmark real`` arguments that fit the chain's confidence curves into ``out``."""
+    from upright.benchmarks.real import _defaults
+    from upright.weights import SHIPPED_CHAIN, calibration_beside
+
+    first, last = SHIPPED_CHAIN[0][0], SHIPPED_CHAIN[-1][0]
+    args = _defaults()
+    args.root = dev_root
+    args.ckpt = str(out / f"{first}.pt")
+    args.refiner = str(out / f"{last}.pt")
+    args.rows = "network:e8r1,default"
+    args.fit_calibration = str(calibration_beside(out / f"{first}.pt"))
+    return args
+
+
+def find_root(given: Path | None) -> Path:
+    """The repository checkout holding ``train.py`` and ``conf/``: ``given``, the working directory or the
+    checkout the package is installed from (editable install); ValueError when there is none."""
+    candidates = [given] if given is not None else [Path.cwd(), Path(__file__).resolve().parents[2]]
+    for root in candidates:
+        if (root / "train.py").is_file() and (root / "conf" / "train.yaml").is_file():
+            return root.resolve()
+    raise ValueError(
+        f"no repository checkout (train.py and conf/train.yaml) in {', '.join(map(str, candidates))}: run it from "
+        "the checkout's root or pass --root"
+    )
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("out", type=Path, help="output folder (created; the stages' runs and weights go here)")
+    parser.add_argument("overrides", nargs="*", help="key=value overrides for every training (e.g. trainer=gpu)")
+    parser.add_argument("--root", type=Path, default=None, help="repository checkout (default: found)")
+    parser.add_argument(
+        "--dev-root",
+        default=DEFAULT_DEV_ROOT,
+        help=f"real panoramas with a SPLITS.md 'dev' section to fit the confidence curves on ({DEFAULT_DEV_ROOT})",
+    )
+    parser.add_argument("--no-calibration", action="store_true", help="train and ship only; fit no confidence curves")
+    parser.add_argument("--dry-run", action="store_true", help="print the commands and stop")
+
+
+def _error(message: str) -> int:
+    print(f"upright reproduce-weights: {message}", file=sys.stderr)
+    return 2
+
+
+def run(args: argparse.Namespace) -> int:
+    from upright.weights import calibration_beside, strip_checkpoint
+
+    bad = [o for o in args.overrides if "=" not in o]
+    if bad:
+        return _error(f"overrides are key=value: {', '.join(bad)}")
+    try:
+        root = find_root(args.root)
+    except ValueError as error:
+        return _error(str(error))
+    out = args.out.expanduser()
+    if out.exists() and not out.is_dir():
+        return _error(f"{out} exists and is not a folder")
+    stages = plan(out, args.overrides, root)
+    for stage in stages:
+        print(("done: " if stage.weights.is_file() else "") + " ".join(stage.command), flush=True)
+    if args.dry_run:
+        return 0
+    out.mkdir(parents=True, exist_ok=True)
+    for stage in stages:
+        if stage.weights.is_file():
+            continue
+        if stage.run_dir.exists():
+            return _error(
+                f"{stage.run_dir} exists but {stage.weights} does not (an interrupted training?): move it away to "
+                "train that stage again"
+            )
+        result = subprocess.run(stage.command, cwd=root)
+        if result.returncode != 0:
+            return _error(f"training {stage.experiment} failed (exit {result.returncode}); its run: {stage.run_dir}")
+        checkpoint = stage.run_dir / "checkpoints" / "last.ckpt"
+        if not checkpoint.is_file():
+            return _error(f"training {stage.experiment} wrote no {checkpoint}")
+        path = strip_checkpoint(checkpoint, stage.weights)
+        print(f"wrote {path} ({path.stat().st_size / 2**20:.1f} MiB)", flush=True)
+    calibration = calibration_beside(stages[0].weights)
+    if args.no_calibration or calibration.is_file():
+        print("confidence curves: " + ("not fitted (--no-calibration)" if args.no_calibration else f"{calibration}"))
+    elif not (Path(args.dev_root) / "SPLITS.md").is_file():
+        print(f"confidence curves: not fitted ({args.dev_root}/SPLITS.md not found; pass --dev-root)")
+    else:
+        from upright.benchmarks.real import run as benchmark
+
+        for _ in range(2):  # the network's curve sets the hybrid's σ, which the second fit sees
+            benchmark(calibration_arguments(out, args.dev_root))
+    last = stages[-1].weights
+    print(f"use: upright predict IN --out DIR --ckpt {stages[0].weights} --refiner {last}")
+    return 0
