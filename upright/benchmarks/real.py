@@ -15,7 +15,8 @@ e.g. ``network:e8r1``), ``vp``, ``hybrid:e8r1``; ``default`` is the shipped defa
 one, else the angle head), ``--refiner`` the network of its refinement steps (``self``, or a file; default: the
 shipped refiner with the shipped weights). ``--fit-calibration PATH`` fits the confidence curves
 (:mod:`upright.methods.calibration`) on the samples of the ``network`` row with the default switches and of the
-default row, and writes them to PATH; the table of the curves is printed. Only the split named is loaded: use
+default row, and writes them to PATH (``<stem>.calibration.json`` beside the ``--ckpt`` file is where a network
+finds them); the table of the curves is printed. Only the split named is loaded: use
 ``dev`` (never tune on a holdout split).
 """
 
@@ -52,7 +53,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ranges", default="30,60", help="comma-separated tilt half-ranges, degrees")
     parser.add_argument("--seeds", type=int, default=3, help="tilts per panorama and range (seeds 0..N-1)")
     parser.add_argument("--height", type=int, default=512, help="ERP height the panoramas are loaded at")
-    parser.add_argument("--ckpt", default=None, help="network checkpoint (default: the shipped weights)")
+    parser.add_argument(
+        "--ckpt", default=None, help="network checkpoint (default: shipped weights); curves: <stem>.calibration.json"
+    )
     parser.add_argument("--rows", default=DEFAULT_ROWS, help=f"methods to score (default {DEFAULT_ROWS})")
     parser.add_argument("--readout", default=None, choices=READOUTS, help="network readout (default auto)")
     parser.add_argument(

@@ -59,7 +59,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("inputs", nargs="+", metavar="INPUT", help="image files, folders (recursive) or globs")
     parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created)")
     parser.add_argument(
-        "--ckpt", type=Path, default=None, metavar="PATH", help="a train.py checkpoint (default: the shipped weights)"
+        "--ckpt",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="a train.py checkpoint or weights file (default: the shipped weights); confidence curves are read "
+        "from <stem>.calibration.json beside it when present",
     )
     parser.add_argument(
         "--method",
