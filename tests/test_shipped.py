@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 
+import cv2
 import numpy as np
 import pytest
 import torch
@@ -169,6 +170,18 @@ def test_reproduce_weights_trains_the_chain_resumes_and_never_overwrites(tmp_pat
     stamp = {p: p.stat().st_mtime_ns for p in out.glob("*.pt")}
     assert run(args) == 0  # all done: nothing trained or written again
     assert {p: p.stat().st_mtime_ns for p in out.glob("*.pt")} == stamp
+    dev = tmp_path / "dev"  # a tiny dev split of two synthetic panoramas: the calibration step end to end
+    dev.mkdir()
+    for k in range(2):
+        cv2.imwrite(str(dev / f"scene_{k}.png"), cv2.cvtColor(render(k, seed=9, height=64), cv2.COLOR_RGB2BGR))
+    (dev / "SPLITS.md").write_text("## dev\n- scene_0\n- scene_1\n")
+    assert run(argparse.Namespace(**{**vars(args), "dev_root": str(dev)})) == 0
+    calibration = out / f"{SHIPPED_CHAIN[0][0]}.calibration.json"
+    assert "network" in Calibration.load(calibration).curves
+    assert (
+        NetworkMethod(out / f"{SHIPPED_CHAIN[0][0]}.pt").calibration.curves.keys()
+        == Calibration.load(calibration).curves.keys()
+    )
     last = out / f"{SHIPPED_CHAIN[-1][0]}.pt"
     last.unlink()  # an interrupted last stage: its run folder is there, its weights are not
     assert run(args) == 2
