@@ -24,7 +24,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-DEFAULT_DEV_ROOT = "../shared/data/real_panoramas"
+DEFAULT_DEV_ROOT = "../shared/data/real_panoramas"  # relative to the checkout, like data=real_mix's folders
 
 
 @dataclass(frozen=True)
@@ -87,8 +87,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--root", type=Path, default=None, help="repository checkout (default: found)")
     parser.add_argument(
         "--dev-root",
-        default=DEFAULT_DEV_ROOT,
-        help=f"real panoramas with a SPLITS.md 'dev' section to fit the confidence curves on ({DEFAULT_DEV_ROOT})",
+        default=None,
+        help="real panoramas with a SPLITS.md 'dev' section to fit the confidence curves on (default: "
+        f"{DEFAULT_DEV_ROOT} beside the checkout)",
     )
     parser.add_argument("--no-calibration", action="store_true", help="train and ship only; fit no confidence curves")
     parser.add_argument("--dry-run", action="store_true", help="print the commands and stop")
@@ -135,15 +136,16 @@ def run(args: argparse.Namespace) -> int:
         path = strip_checkpoint(checkpoint, stage.weights)
         print(f"wrote {path} ({path.stat().st_size / 2**20:.1f} MiB)", flush=True)
     calibration = calibration_beside(stages[0].weights)
+    dev_root = Path(args.dev_root).expanduser() if args.dev_root else root / DEFAULT_DEV_ROOT
     if args.no_calibration or calibration.is_file():
         print("confidence curves: " + ("not fitted (--no-calibration)" if args.no_calibration else f"{calibration}"))
-    elif not (Path(args.dev_root) / "SPLITS.md").is_file():
-        print(f"confidence curves: not fitted ({args.dev_root}/SPLITS.md not found; pass --dev-root)")
+    elif not (dev_root / "SPLITS.md").is_file():
+        print(f"confidence curves: not fitted ({dev_root}/SPLITS.md not found; pass --dev-root)")
     else:
         from upright.benchmarks.real import run as benchmark
 
         for _ in range(2):  # the network's curve sets the hybrid's σ, which the second fit sees
-            benchmark(calibration_arguments(out, args.dev_root))
+            benchmark(calibration_arguments(out, str(dev_root)))
     last = stages[-1].weights
     print(f"use: upright predict IN --out DIR --ckpt {stages[0].weights} --refiner {last}")
     return 0
