@@ -29,10 +29,9 @@ DEFAULT_DEV_ROOT = "../shared/data/real_panoramas"  # relative to the checkout, 
 
 @dataclass(frozen=True)
 class Stage:
-    """One training of the chain: its experiment, the stage it starts from (None: from scratch), its command."""
+    """One training of the chain: its experiment, its command, its run folder and the weights it ships."""
 
     experiment: str
-    start: str | None
     command: list[str]
     run_dir: Path
     weights: Path
@@ -49,7 +48,7 @@ def plan(out: Path, overrides: list[str], root: Path, python: str = sys.executab
         if start is not None:
             command.append(f"init_weights={(out / f'{start}.pt').resolve()}")
         command += [f"hydra.run.dir={run_dir.resolve()}", *overrides]
-        stages.append(Stage(experiment, start, command, run_dir, out / f"{experiment}.pt"))
+        stages.append(Stage(experiment, command, run_dir, out / f"{experiment}.pt"))
     return stages
 
 

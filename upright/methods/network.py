@@ -148,7 +148,7 @@ class NetworkMethod(Method):
         refiner: str | Path | torch.nn.Module = "auto",
     ) -> None:
         from upright.api import load_checkpoint, resolve_device
-        from upright.weights import calibration_beside, shipped_calibration, shipped_refiner, shipped_weights
+        from upright.weights import calibration_beside, shipped_refiner, shipped_weights
 
         if ensemble < 1 or refine_steps < 0:
             raise ValueError(f"ensemble must be >= 1 and refine_steps >= 0, got {ensemble}, {refine_steps}")
@@ -158,9 +158,9 @@ class NetworkMethod(Method):
             path = Path(checkpoint) if checkpoint is not None else shipped_weights()
             network, _ = load_checkpoint(path)
             self.source = str(path)
-            if calibration is None:  # the curves fitted for these weights, when they lie beside them
-                beside = shipped_calibration() if checkpoint is None else calibration_beside(path)
-                calibration = beside if beside is not None and beside.is_file() else None
+            if calibration is None:  # the curves fitted for these weights (shipped or not), when they lie beside them
+                beside = calibration_beside(path)
+                calibration = beside if beside.is_file() else None
         if isinstance(calibration, str | Path):
             calibration = Calibration.load(calibration)
         self.calibration = calibration or Calibration()
