@@ -492,3 +492,37 @@ def test_angle_grid_lets_a_flatten_head_read_a_network_run_at_twice_its_input() 
     unfit = build_network("tiny", variant="angle_only", angle_head="up", angle_pool="flatten", img_height=2 * H)
     with pytest.raises(RuntimeError, match="size mismatch"):
         unfit.load_state_dict(small.state_dict())
+
+
+def test_training_step_benchmark_times_the_experiments_own_loss_without_touching_its_model() -> None:
+    import argparse
+    from pathlib import Path
+
+    from hydra.utils import instantiate
+
+    from upright.benchmarks import training as bench
+
+    root = Path(__file__).resolve().parents[1]
+    overrides = ["model=tiny", "data.height=64", "data.batch_size=2", "data.train.length=2"]
+    cfg = bench.compose_experiment(root, "real_cpu", overrides)
+    assert cfg.data.train._target_.endswith("SyntheticPanoramas") and cfg.model.network.angle_head.value == "up"
+    system = instantiate(cfg.model)
+    before = {k: v.clone() for k, v in system.state_dict().items()}
+    batch = bench._training_batch(cfg, torch.device("cpu"))
+    assert batch["erp"].shape == (2, 3, 64, 128)
+    for mode in ("fp32", "bf16", "channels_last"):
+        timing = bench.step_times(system, batch, mode, steps=1, warmup=1)
+        assert timing["step_s"] > 0 and timing["first_s"] > 0
+    assert all(torch.equal(before[k], v) for k, v in system.state_dict().items())  # timed on a copy
+    with pytest.raises(ValueError, match="unknown mode 'fp16'"):
+        bench.step_times(system, batch, "fp16", steps=1, warmup=0)
+
+    parser = argparse.ArgumentParser()
+    bench.add_arguments(parser)
+    args = parser.parse_args(
+        ["--experiment", "real_cpu", "--modes", "fp32", "--steps", "1", "--warmup", "0", *overrides]
+    )
+    (row,) = bench.run(args)["rows"]
+    assert (row["experiment"], row["input"], row["batch"], row["mode"]) == ("real_cpu", "64x128", 2, "fp32")
+    with pytest.raises(ValueError, match="--modes: unknown"):
+        bench.run(parser.parse_args(["--modes", "fp8"]))

@@ -17,6 +17,7 @@ BENCHMARKS = {
     "classical": "upright.benchmarks.classical",
     "runtime": "upright.benchmarks.runtime",
     "real": "upright.benchmarks.real",
+    "training": "upright.benchmarks.training",
 }
 # Sub-commands other than ``benchmark``: name → module with ``add_arguments(parser)`` and ``run(args)``.
 COMMANDS = {
