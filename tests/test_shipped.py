@@ -144,6 +144,31 @@ def test_reproduce_weights_plans_the_shipped_chain_each_stage_from_the_one_befor
     assert args.fit_calibration == str(tmp_path / f"{SHIPPED}.calibration.json") and args.split == "dev"
 
 
+def test_reproduce_weights_stage_overrides_reach_only_their_stage(tmp_path, capsys) -> None:
+    import argparse
+    from pathlib import Path
+
+    from upright.cli import reproduce
+    from upright.weights import SHIPPED
+
+    root = Path(__file__).resolve().parents[1]
+    per_stage = reproduce.parse_stage_overrides([f"{SHIPPED}:trainer.max_steps=4800", f"{SHIPPED}:seed=7"])
+    assert per_stage == {SHIPPED: ["trainer.max_steps=4800", "seed=7"]}
+    stages = reproduce.plan(tmp_path, ["trainer=gpu"], root, python="python", stage_overrides=per_stage)
+    assert stages[0].command[-3:] == ["trainer=gpu", "trainer.max_steps=4800", "seed=7"]  # after the common ones
+    assert all(s.command[-1] == "trainer=gpu" for s in stages[1:])
+    with pytest.raises(ValueError, match="STAGE:key=value"):
+        reproduce.parse_stage_overrides(["real_cpu=4800"])
+    with pytest.raises(ValueError, match="'nope' is not|nope is not a stage"):
+        reproduce.plan(tmp_path, [], root, stage_overrides={"nope": ["seed=1"]})
+
+    parser = argparse.ArgumentParser()
+    reproduce.add_arguments(parser)
+    args = parser.parse_args([str(tmp_path / "out"), "--stage", "nope:seed=1", "--root", str(root), "--dry-run"])
+    assert reproduce.run(args) == 2 and "nope is not a stage of the chain" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
 @pytest.mark.slow
 def test_reproduce_weights_trains_the_chain_resumes_and_never_overwrites(tmp_path, capsys) -> None:
     """The whole chain end to end at the tiny debug size (three train.py processes)."""

@@ -10,7 +10,8 @@ the weights. Use the result with ``upright predict IN --out DIR --ckpt OUT/real_
 OUT/<last stage>.pt``, or copy OUT's ``.pt`` and ``.calibration.json`` files into ``upright/weights/`` to
 replace the shipped ones.
 
-Extra ``key=value`` arguments go to every training (e.g. ``trainer=gpu``, ``data.source.real_train=…``). A
+Extra ``key=value`` arguments go to every training (e.g. ``trainer=gpu``, ``data.source.real_train=…``);
+``--stage STAGE:key=value`` to one of them (e.g. ``--stage real_cpu:trainer.max_steps=4800``). A
 stage whose ``OUT/<stage>.pt`` exists is not trained again, so an interrupted chain goes on where it stopped,
 and no stage's run or weights are written over (nor a calibration file already there). Needs the repository
 checkout (``train.py`` and ``conf/``).
@@ -37,19 +38,43 @@ class Stage:
     weights: Path
 
 
-def plan(out: Path, overrides: list[str], root: Path, python: str = sys.executable) -> list[Stage]:
-    """The trainings that make the shipped weights into ``out``, in order (nothing is run)."""
+def plan(
+    out: Path,
+    overrides: list[str],
+    root: Path,
+    python: str = sys.executable,
+    stage_overrides: dict[str, list[str]] | None = None,
+) -> list[Stage]:
+    """The trainings that make the shipped weights into ``out``, in order (nothing is run).
+
+    ``overrides`` go to every training, ``stage_overrides[experiment]`` after them to that stage's only.
+    """
     from upright.weights import SHIPPED_CHAIN
 
+    stage_overrides = stage_overrides or {}
+    if unknown := sorted(set(stage_overrides) - {experiment for experiment, _ in SHIPPED_CHAIN}):
+        chain = ", ".join(experiment for experiment, _ in SHIPPED_CHAIN)
+        raise ValueError(f"--stage: {', '.join(unknown)} is not a stage of the chain ({chain})")
     stages = []
     for experiment, start in SHIPPED_CHAIN:
         run_dir = out / "runs" / experiment
         command = [python, str(root / "train.py"), f"experiment={experiment}"]
         if start is not None:
             command.append(f"init_weights={(out / f'{start}.pt').resolve()}")
-        command += [f"hydra.run.dir={run_dir.resolve()}", *overrides]
+        command += [f"hydra.run.dir={run_dir.resolve()}", *overrides, *stage_overrides.get(experiment, [])]
         stages.append(Stage(experiment, command, run_dir, out / f"{experiment}.pt"))
     return stages
+
+
+def parse_stage_overrides(values: list[str]) -> dict[str, list[str]]:
+    """``["real_cpu:trainer.max_steps=4800", …]`` → ``{"real_cpu": ["trainer.max_steps=4800"], …}``."""
+    parsed: dict[str, list[str]] = {}
+    for value in values:
+        stage, _, override = value.partition(":")
+        if not stage or "=" not in override:
+            raise ValueError(f"--stage takes STAGE:key=value, got {value!r}")
+        parsed.setdefault(stage, []).append(override)
+    return parsed
 
 
 def calibration_arguments(out: Path, dev_root: str) -> argparse.Namespace:
@@ -90,6 +115,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="real panoramas with a SPLITS.md 'dev' section to fit the confidence curves on (default: "
         f"{DEFAULT_DEV_ROOT} beside the checkout)",
     )
+    parser.add_argument(
+        "--stage",
+        action="append",
+        default=[],
+        metavar="STAGE:KEY=VALUE",
+        help="an override for one stage only, after the common ones (repeatable; e.g. real_cpu:trainer.max_steps=4800)",
+    )
     parser.add_argument("--no-calibration", action="store_true", help="train and ship only; fit no confidence curves")
     parser.add_argument("--dry-run", action="store_true", help="print the commands and stop")
 
@@ -112,7 +144,10 @@ def run(args: argparse.Namespace) -> int:
     out = args.out.expanduser()
     if out.exists() and not out.is_dir():
         return _error(f"{out} exists and is not a folder")
-    stages = plan(out, args.overrides, root)
+    try:
+        stages = plan(out, args.overrides, root, stage_overrides=parse_stage_overrides(args.stage))
+    except ValueError as error:
+        return _error(str(error))
     for stage in stages:
         print(("done: " if stage.weights.is_file() else "") + " ".join(stage.command), flush=True)
     if args.dry_run:
