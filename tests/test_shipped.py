@@ -181,7 +181,13 @@ def test_reproduce_weights_trains_the_chain_resumes_and_never_overwrites(tmp_pat
     out = tmp_path / "out"
     tiny = ["debug=limit", "test=false", "print_metrics=false", "model.network.angle_grid=null", "logger=csv"]
     args = argparse.Namespace(
-        out=out, overrides=tiny, root=None, dev_root=str(tmp_path / "none"), no_calibration=False, dry_run=False
+        out=out,
+        overrides=tiny,
+        stage=[],
+        root=None,
+        dev_root=str(tmp_path / "none"),
+        no_calibration=False,
+        dry_run=False,
     )
     assert run(args) == 0
     for experiment, start in SHIPPED_CHAIN:
