@@ -151,12 +151,13 @@ def _table(rows: list[dict[str, Any]], dtypes: list[str], device: str) -> str:
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
     """Benchmark the rows of the requested presets, print Table X, optionally write JSON; return results."""
+    from upright.api import resolve_device
+
     presets = [p.strip() for p in args.preset.split(",") if p.strip()]
     dtypes = [d.strip() for d in args.dtypes.split(",") if d.strip()]
     if bad := sorted(set(dtypes) - {"fp32", "bf16"}):
         raise ValueError(f"--dtypes: unknown {bad}; use fp32 and/or bf16")
-    name = args.device if args.device != "auto" else ("cuda" if torch.cuda.is_available() else "cpu")
-    device = torch.device(name)
+    device = resolve_device(args.device)
     cuda = device.type == "cuda"
     warmup = args.warmup if args.warmup is not None else (50 if cuda else 1)
     repeats = args.repeats if args.repeats is not None else (200 if cuda else 3)

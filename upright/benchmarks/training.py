@@ -116,14 +116,14 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     """Time the steps of every experiment × mode, print the table, optionally write JSON; return the results."""
     from hydra.utils import instantiate
 
+    from upright.api import resolve_device
     from upright.cli.reproduce import find_root
 
     modes = [m.strip() for m in args.modes.split(",") if m.strip()]
     if bad := sorted(set(modes) - set(MODES)):
         raise ValueError(f"--modes: unknown {bad}; choose from {', '.join(MODES)}")
     root = find_root(args.root)
-    name = args.device if args.device != "auto" else ("cuda" if torch.cuda.is_available() else "cpu")
-    device = torch.device(name)
+    device = resolve_device(args.device)
     described = (
         torch.cuda.get_device_name(device) if device.type == "cuda" else f"cpu ({torch.get_num_threads()} threads)"
     )
@@ -136,8 +136,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         size, h = int(batch["erp"].shape[0]), int(batch["erp"].shape[-2])
         for mode in modes:
             timing = step_times(system, batch, mode, steps=args.steps, warmup=args.warmup)
-            rows.append({"experiment": experiment, "input": f"{h}x{2 * h}", "batch": size, "mode": mode, **timing})
-            rows[-1]["samples_per_s"] = size / timing["step_s"]
+            row = {"experiment": experiment, "input": f"{h}x{2 * h}", "batch": size, "mode": mode, **timing}
+            rows.append({**row, "samples_per_s": size / timing["step_s"]})
             gc.collect()
         del system, batch
     headers = ["experiment", "input", "batch", "mode", "s / step", "samples / s", "first step s", "vs fp32"]
