@@ -9,18 +9,31 @@ import lightning as L
 
 
 class ElapsedTime(L.Callback):
-    """Log ``time/train_minutes`` (wall-clock minutes since training started) with every validation, so that
-    dashboards and the README can plot accuracy against training time, not only against steps."""
+    """Log ``time/train_minutes`` (wall-clock minutes of training; a resumed run counts the minutes before the
+    resume, kept in the checkpoint) with every validation, so that dashboards and the README can plot accuracy
+    against training time, not only against steps."""
 
     def __init__(self) -> None:
         self._start: float | None = None
+        self._before = 0.0  # minutes trained before a resume (restored from the checkpoint)
+
+    def minutes(self) -> float:
+        """Training minutes so far, those before a resume included."""
+        now = 0.0 if self._start is None else (time.perf_counter() - self._start) / 60.0
+        return self._before + now
 
     def on_train_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         self._start = time.perf_counter()
 
     def on_validation_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         if self._start is not None and not trainer.sanity_checking:
-            pl_module.log("time/train_minutes", (time.perf_counter() - self._start) / 60.0)
+            pl_module.log("time/train_minutes", self.minutes())
+
+    def state_dict(self) -> dict[str, float]:
+        return {"minutes": self.minutes()}
+
+    def load_state_dict(self, state_dict: dict[str, float]) -> None:
+        self._before = float(state_dict.get("minutes", 0.0))
 
 
 class CosineToEnd(L.Callback):
@@ -52,7 +65,9 @@ class CosineToEnd(L.Callback):
             return elapsed / max(elapsed + remaining, 1e-9)
         return trainer.global_step / max(trainer.estimated_stepping_batches, 1)
 
-    def on_train_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+    def on_fit_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        # The configured rates, read before a resumed run restores the optimiser: its saved ``lr`` is the decayed
+        # rate of the step it stopped at, and scaling that again would shrink the rest of the schedule.
         self._base = [group["lr"] for opt in trainer.optimizers for group in opt.param_groups]
 
     def on_train_batch_start(self, trainer: L.Trainer, pl_module: L.LightningModule, batch: object, idx: int) -> None:
