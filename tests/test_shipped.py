@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import shutil
 
 import cv2
 import numpy as np
@@ -213,7 +214,15 @@ def test_reproduce_weights_trains_the_chain_resumes_and_never_overwrites(tmp_pat
         NetworkMethod(out / f"{SHIPPED_CHAIN[0][0]}.pt").calibration.curves.keys()
         == Calibration.load(calibration).curves.keys()
     )
-    last = out / f"{SHIPPED_CHAIN[-1][0]}.pt"
-    last.unlink()  # an interrupted last stage: its run folder is there, its weights are not
+    last_stage = SHIPPED_CHAIN[-1][0]
+    last = out / f"{last_stage}.pt"
+    last.unlink()  # an interrupted last stage: its run folder and checkpoint are there, its weights are not
+    assert run(args) == 0
+    kept = out / "runs" / f"{last_stage}.interrupted"
+    assert f"resuming {last_stage} from {kept / 'checkpoints' / 'last.ckpt'}" in capsys.readouterr().out
+    assert (kept / f"{last_stage}.log").is_file() and last.is_file()
+    assert "ckpt_path=" in (out / "runs" / last_stage / ".hydra" / "overrides.yaml").read_text()
+    last.unlink()
+    shutil.rmtree(out / "runs" / last_stage / "checkpoints")  # stopped before its first checkpoint
     assert run(args) == 2
-    assert "exists but" in capsys.readouterr().err and (out / "runs" / SHIPPED_CHAIN[-1][0]).is_dir()
+    assert "before its first checkpoint" in capsys.readouterr().err and (out / "runs" / last_stage).is_dir()

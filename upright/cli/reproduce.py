@@ -12,8 +12,10 @@ replace the shipped ones.
 
 Extra ``key=value`` arguments go to every training (e.g. ``trainer=gpu``, ``data.source.real_train=…``);
 ``--stage STAGE:key=value`` to one of them (e.g. ``--stage real_cpu:trainer.max_steps=4800``). A
-stage whose ``OUT/<stage>.pt`` exists is not trained again, so an interrupted chain goes on where it stopped,
-and no stage's run or weights are written over (nor a calibration file already there). Needs the repository
+stage whose ``OUT/<stage>.pt`` exists is not trained again, so an interrupted chain goes on where it stopped; a
+stage interrupted mid-training resumes from its run's ``last.ckpt`` (the interrupted run is kept, renamed
+``OUT/runs/<stage>.interrupted``). No stage's run or weights are written over (nor a calibration file already
+there). Needs the repository
 checkout (``train.py`` and ``conf/``).
 """
 
@@ -126,6 +128,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dry-run", action="store_true", help="print the commands and stop")
 
 
+def _free_name(path: Path) -> Path:
+    """``path``, or ``path-2``, ``path-3``, … : the first that does not exist."""
+    candidate, k = path, 1
+    while candidate.exists():
+        k += 1
+        candidate = path.with_name(f"{path.name}-{k}")
+    return candidate
+
+
 def _error(message: str) -> int:
     print(f"upright reproduce-weights: {message}", file=sys.stderr)
     return 2
@@ -156,12 +167,19 @@ def run(args: argparse.Namespace) -> int:
     for stage in stages:
         if stage.weights.is_file():
             continue
+        command = stage.command
         if stage.run_dir.exists():
-            return _error(
-                f"{stage.run_dir} exists but {stage.weights} does not (an interrupted training?): move it away to "
-                "train that stage again"
-            )
-        result = subprocess.run(stage.command, cwd=root)
+            interrupted = stage.run_dir / "checkpoints" / "last.ckpt"
+            if not interrupted.is_file():
+                return _error(
+                    f"{stage.run_dir} exists but {stage.weights} and {interrupted} do not (an interrupted training "
+                    "before its first checkpoint?): move it away to train that stage again"
+                )
+            kept = _free_name(stage.run_dir.with_name(f"{stage.experiment}.interrupted"))
+            stage.run_dir.rename(kept)  # kept whole; the resumed run gets a fresh folder
+            command = [*command, f"ckpt_path={(kept / 'checkpoints' / 'last.ckpt').resolve()}"]
+            print(f"resuming {stage.experiment} from {kept / 'checkpoints' / 'last.ckpt'}", flush=True)
+        result = subprocess.run(command, cwd=root)
         if result.returncode != 0:
             return _error(f"training {stage.experiment} failed (exit {result.returncode}); its run: {stage.run_dir}")
         checkpoint = stage.run_dir / "checkpoints" / "last.ckpt"
