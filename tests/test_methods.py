@@ -406,6 +406,7 @@ def test_benchmark_real_scores_every_image_of_several_folders(tmp_path) -> None:
     scores = result["rows"]["vp"]
     assert scores["all@±20"]["n"] == 3 and scores["indoor@±20"]["n"] == 3
     assert scores["all@±20"]["acc@2"] == 1.0
+    assert sum(b["n"] for b in scores["reliability"]) == 3
     (tmp_path / "a" / "SPLITS.md").write_text("## dev\n- room_1\n")
     args.root, args.split = str(tmp_path / "a"), "dev"
     assert run(args)["samples"] == 1
@@ -414,6 +415,21 @@ def test_benchmark_real_scores_every_image_of_several_folders(tmp_path) -> None:
     run(args)
     curves = Calibration.load(tmp_path / "calibration.json").curves
     assert {"network", "network_initial"} <= set(curves) and curves["network_initial"].samples == 1
+
+
+def test_reliability_bins_count_the_answers_of_each_confidence() -> None:
+    from upright.benchmarks.real import reliability
+
+    confidence = np.array([0.1, 0.6, 0.65, 0.95, 1.0, 0.9])
+    errors = np.array([10.0, 1.0, 3.0, 6.0, 0.5, 180.0])  # 180: declined
+    bins = {(b["low"], b["high"]): b for b in reliability(confidence, errors)}
+    assert [b["n"] for b in bins.values()] == [1, 2, 0, 0, 3]
+    assert bins[(0.5, 0.7)]["acc@2"] == 0.5 and bins[(0.5, 0.7)]["acc@5"] == 1.0
+    assert bins[(0.5, 0.7)]["confidence"] == pytest.approx(0.625)
+    assert bins[(0.9, 1.0)]["acc@5"] == pytest.approx(1 / 3)  # 1.0 belongs to the closed last bin, 0.9 to it too
+    assert bins[(0.7, 0.8)]["acc@2"] is None
+    with pytest.raises(ValueError, match="differ in shape"):
+        reliability(confidence, errors[:2])
 
 
 def test_the_unrefined_answer_reads_its_own_calibration_curve() -> None:

@@ -7,7 +7,9 @@ uniform per angle), at ``--height``×2·``--height``, and each row of
 ``--rows`` estimates the up vector of every tilted panorama exactly as ``upright predict`` would (the same
 :mod:`upright.methods`). Reported per row, range and group (all / indoor / outdoor): coverage, acc@2 and
 acc@5 of the geodesic up-vector error over ALL samples (a declined sample is a miss), the median error, and
-seconds per panorama. Rows (``name:options``): ``network`` (``e`` ensemble copies, ``r`` refinement steps,
+seconds per panorama; per row, a reliability table (:func:`reliability`: for each confidence bin, how often its
+answers were within 2° and 5°), which checks the confidence curves on data they were not fitted on. Rows
+(``name:options``): ``network`` (``e`` ensemble copies, ``r`` refinement steps,
 e.g. ``network:e8r1``), ``vp``, ``hybrid:e8r1``; ``default`` is the shipped default (``hybrid`` of
 ``upright/conf/method/hybrid.yaml``).
 
@@ -43,6 +45,38 @@ from upright.methods.calibration import fit_curve
 from upright.methods.network import INITIAL_SOURCE, READOUTS
 
 DEFAULT_ROWS = "network:e1r0,network:e8r0,network:e1r1,network:e8r1,vp,hybrid:e1r0,default"
+CONFIDENCE_BINS = (0.0, 0.5, 0.7, 0.8, 0.9, 1.0)
+
+
+def reliability(
+    confidence: np.ndarray, errors: np.ndarray, edges: tuple[float, ...] = CONFIDENCE_BINS
+) -> list[dict[str, float | int | None]]:
+    """How often the answers of each confidence bin were right, to check a calibration on other data.
+
+    Bin k holds the answers with ``edges[k] <= confidence < edges[k + 1]`` (the last bin is closed). Per bin:
+    ``low``, ``high``, ``n``, the mean ``confidence`` and the ``acc@2`` / ``acc@5`` of its errors (degrees; a
+    declined answer counts as a miss); the three are None for an empty bin. Confidence is P(error ≤ 5°), so a
+    calibrated method has ``acc@5`` close to ``confidence`` in every bin.
+    """
+    confidence, errors = np.asarray(confidence, dtype=float), np.asarray(errors, dtype=float)
+    if confidence.shape != errors.shape:
+        raise ValueError(f"confidence {confidence.shape} and errors {errors.shape} differ in shape")
+    bins = []
+    for k, (low, high) in enumerate(zip(edges[:-1], edges[1:], strict=True)):
+        last = k == len(edges) - 2
+        inside = (confidence >= low) & ((confidence <= high) if last else (confidence < high))
+        e = errors[inside]
+        bins.append(
+            {
+                "low": float(low),
+                "high": float(high),
+                "n": int(inside.sum()),
+                "confidence": float(confidence[inside].mean()) if e.size else None,
+                "acc@2": float((e <= 2).mean()) if e.size else None,
+                "acc@5": float((e <= 5).mean()) if e.size else None,
+            }
+        )
+    return bins
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -159,7 +193,7 @@ def run(args: argparse.Namespace | None = None) -> dict:
     samples, names = _tilted_sets(args)
     print(f"{len(names)} panoramas of {args.root} split {args.split}, {len(samples)} tilted samples", flush=True)
     result: dict[str, Any] = {"rows": {}, "samples": len(samples)}
-    table, per_sample = [], {}
+    table, calibration_table, per_sample = [], [], {}
     for spec in [r.strip() for r in args.rows.split(",") if r.strip()]:
         method = build_row(spec, args.ckpt, args.readout, args.refiner)
         start = time.perf_counter()
@@ -188,11 +222,21 @@ def run(args: argparse.Namespace | None = None) -> dict:
             group, rng = key.split("@")
             table.append([spec, rng, group, len(idx), *(metrics[key][m] for m in ("coverage", "acc@2", "acc@5"))])
             table[-1] += [metrics[key]["median"], seconds]
-        result["rows"][spec] = {"seconds": seconds, **metrics}
+        bins = reliability(np.asarray([e.confidence for e in estimates]), errors)
+        result["rows"][spec] = {"seconds": seconds, **metrics, "reliability": bins}
+        for b in bins:
+            if b["n"]:
+                calibration_table.append([spec, f"{b['low']:.1f}–{b['high']:.1f}", b["n"], b["confidence"]])
+                calibration_table[-1] += [b["acc@2"], b["acc@5"]]
     print_table(
         ["row", "tilts", "group", "n", "answered", "up acc@2", "up acc@5", "up median (°)", "s / panorama"],
         table,
         title=f"Real photos ({args.split}), geodesic up error over all samples",
+    )
+    print_table(
+        ["row", "confidence", "n", "mean confidence", "up acc@2", "up acc@5"],
+        calibration_table,
+        title="Reliability: how often each confidence bin was right (all ranges; acc@5 ≈ confidence if calibrated)",
     )
     if args.fit_calibration:
         result["calibration"] = fit_and_save(per_sample, args.fit_calibration)
