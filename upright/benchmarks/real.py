@@ -193,7 +193,7 @@ def run(args: argparse.Namespace | None = None) -> dict:
     samples, names = _tilted_sets(args)
     print(f"{len(names)} panoramas of {args.root} split {args.split}, {len(samples)} tilted samples", flush=True)
     result: dict[str, Any] = {"rows": {}, "samples": len(samples)}
-    table, calibration_table, per_sample = [], [], {}
+    table, reliability_table, per_sample = [], [], {}
     for spec in [r.strip() for r in args.rows.split(",") if r.strip()]:
         method = build_row(spec, args.ckpt, args.readout, args.refiner)
         start = time.perf_counter()
@@ -226,8 +226,8 @@ def run(args: argparse.Namespace | None = None) -> dict:
         result["rows"][spec] = {"seconds": seconds, **metrics, "reliability": bins}
         for b in bins:
             if b["n"]:
-                calibration_table.append([spec, f"{b['low']:.1f}–{b['high']:.1f}", b["n"], b["confidence"]])
-                calibration_table[-1] += [b["acc@2"], b["acc@5"]]
+                reliability_table.append([spec, f"{b['low']:.1f}–{b['high']:.1f}", b["n"], b["confidence"]])
+                reliability_table[-1] += [b["acc@2"], b["acc@5"]]
     print_table(
         ["row", "tilts", "group", "n", "answered", "up acc@2", "up acc@5", "up median (°)", "s / panorama"],
         table,
@@ -235,7 +235,7 @@ def run(args: argparse.Namespace | None = None) -> dict:
     )
     print_table(
         ["row", "confidence", "n", "mean confidence", "up acc@2", "up acc@5"],
-        calibration_table,
+        reliability_table,
         title="Reliability: how often each confidence bin was right (all ranges; acc@5 ≈ confidence if calibrated)",
     )
     if args.fit_calibration:

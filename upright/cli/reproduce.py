@@ -15,8 +15,7 @@ Extra ``key=value`` arguments go to every training (e.g. ``trainer=gpu``, ``data
 stage whose ``OUT/<stage>.pt`` exists is not trained again, so an interrupted chain goes on where it stopped; a
 stage interrupted mid-training resumes from its run's ``last.ckpt`` (the interrupted run is kept, renamed
 ``OUT/runs/<stage>.interrupted``). No stage's run or weights are written over (nor a calibration file already
-there). Needs the repository
-checkout (``train.py`` and ``conf/``).
+there). Needs the repository checkout (``train.py`` and ``conf/``).
 """
 
 from __future__ import annotations
@@ -177,8 +176,9 @@ def run(args: argparse.Namespace) -> int:
                 )
             kept = _free_name(stage.run_dir.with_name(f"{stage.experiment}.interrupted"))
             stage.run_dir.rename(kept)  # kept whole; the resumed run gets a fresh folder
-            command = [*command, f"ckpt_path={(kept / 'checkpoints' / 'last.ckpt').resolve()}"]
-            print(f"resuming {stage.experiment} from {kept / 'checkpoints' / 'last.ckpt'}", flush=True)
+            resume_from = kept / interrupted.relative_to(stage.run_dir)
+            command = [*command, f"ckpt_path={resume_from.resolve()}"]
+            print(f"resuming {stage.experiment} from {resume_from}", flush=True)
         result = subprocess.run(command, cwd=root)
         if result.returncode != 0:
             return _error(f"training {stage.experiment} failed (exit {result.returncode}); its run: {stage.run_dir}")
