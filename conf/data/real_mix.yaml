@@ -39,6 +39,9 @@ train:
       length: 4000
       seed: 0
       kind: null
+      # P(a scene's walls, and apart its floor, wear a patch cut from a trainable real panorama)
+      texture_probability: 0.0
+      texture_roots: [ "${data.source.real_train}", "${data.source.real_train2}" ]
     real_train:
       _target_: upright.data.FolderPanoramas
       _partial_: true

@@ -12,6 +12,7 @@ import logging
 import re
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
@@ -21,6 +22,9 @@ from upright.data.io import PanoramaError, find_images, load_panorama, resize_pa
 from upright.data.official import load_official_lut, official_lut_angles
 from upright.data.tilts import TiltSampler
 from upright.geometry import upright_lut
+
+if TYPE_CHECKING:
+    from upright.synthetic import TextureBank
 
 log = logging.getLogger(__name__)
 _REPORTED: set[str] = set()
@@ -80,6 +84,11 @@ class SyntheticPanoramas(PanoramaDataset):
         kind: ``None`` (mixed), ``"indoor"``, ``"outdoor"`` or ``"sparse"``.
         tilts: tilt sampler (fresh per call for training, fixed for evaluation).
         cache: render every scene once, on first use, and keep the uint8 images in memory.
+        texture_roots: folders (or files) of real UPRIGHT panoramas to cut surface textures from
+            (:class:`upright.synthetic.TextureBank`, two wall and two ground patches per panorama); used only
+            where ``texture_probability`` > 0.
+        texture_probability: the chance that a scene's walls (facades) and, apart, its floor (ground) take one
+            of those real patches instead of their procedural colours.
     """
 
     def __init__(
@@ -90,11 +99,20 @@ class SyntheticPanoramas(PanoramaDataset):
         kind: str | None = None,
         tilts: TiltSampler | None = None,
         cache: bool = True,
+        texture_roots: Sequence[str | Path] = (),
+        texture_probability: float = 0.0,
     ) -> None:
         super().__init__(height, tilts)
         if length < 1:
             raise ValueError(f"length must be positive, got {length}")
+        if not 0 <= texture_probability <= 1:
+            raise ValueError(f"texture_probability must be in [0, 1], got {texture_probability}")
+        if texture_probability > 0 and not texture_roots:
+            raise ValueError("texture_probability > 0 needs texture_roots: folders of real upright panoramas")
         self.length, self.seed, self.kind, self.cache = int(length), int(seed), kind, cache
+        self.texture_roots = [Path(r).expanduser() for r in texture_roots] if texture_probability > 0 else []
+        self.texture_probability = float(texture_probability)
+        self._textures: TextureBank | None = None
         self._images: torch.Tensor | None = None
 
     def __len__(self) -> int:
@@ -105,10 +123,34 @@ class SyntheticPanoramas(PanoramaDataset):
         if self.cache and self._images is None:
             self._images = torch.stack([torch.from_numpy(self._render(i)) for i in range(self.length)])
 
+    def texture_bank(self) -> TextureBank | None:
+        """The bank of real patches (cut once, on first use), or None without texture roots."""
+        if self._textures is None and self.texture_roots:
+            from upright.synthetic import TextureBank
+
+            images = []
+            for root in self.texture_roots:
+                for path in find_images(root):
+                    try:
+                        images.append(load_panorama(path, _TEXTURE_SOURCE_HEIGHT))
+                    except PanoramaError as error:
+                        _report_once(str(error), str(path))
+            if not images:
+                raise RuntimeError(f"texture_roots {[str(r) for r in self.texture_roots]}: no readable panorama")
+            self._textures = TextureBank.from_panoramas(images, seed=self.seed)
+        return self._textures
+
     def _render(self, index: int) -> np.ndarray:
         from upright.synthetic import render
 
-        return render(index, seed=self.seed, height=self.height, kind=self.kind)
+        return render(
+            index,
+            seed=self.seed,
+            height=self.height,
+            kind=self.kind,
+            textures=self.texture_bank(),
+            texture_probability=self.texture_probability,
+        )
 
     def load(self, index: int) -> tuple[np.ndarray, int]:
         if self.cache:
@@ -117,7 +159,12 @@ class SyntheticPanoramas(PanoramaDataset):
         return self._render(index), index
 
     def source(self, index: int) -> str:
-        return f"synthetic:{self.seed}:{index}"
+        textured = f":textures{self.texture_probability:g}" if self.texture_roots else ""
+        return f"synthetic:{self.seed}:{index}{textured}"
+
+
+# Real panoramas are read at this height to cut texture patches: 64 texels over 62° need ~0.7° per pixel.
+_TEXTURE_SOURCE_HEIGHT = 256
 
 
 def read_split(split_file: str | Path, split: str) -> list[str]:

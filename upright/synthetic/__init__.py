@@ -14,7 +14,9 @@ Scenes carry the cues real photos carry for the gravity direction:
 * ``"sparse"`` (~10 %): open field, desert or sea: sky, a straight horizon and little else.
 
 Textures are functions of world coordinates, band-limited by the pixel footprint, so the structure is
-resolution independent: ``render(i, height=64)`` looks like a downscaled ``render(i, height=512)``.
+resolution independent: ``render(i, height=64)`` looks like a downscaled ``render(i, height=512)``. With a
+:class:`~upright.synthetic.textures.TextureBank` (patches cut from real upright panoramas), walls, floors,
+facades and the ground take real textures instead (``render(i, textures=bank)``), sampled the same way.
 """
 
 from __future__ import annotations
@@ -25,8 +27,9 @@ import numpy as np
 
 from upright.synthetic._indoor import render_indoor
 from upright.synthetic._outdoor import render_outdoor
+from upright.synthetic.textures import Texture, TextureBank
 
-__all__ = ["KINDS", "MIN_HEIGHT", "pick_kind", "render"]
+__all__ = ["KINDS", "MIN_HEIGHT", "TextureBank", "pick_kind", "render"]
 
 KINDS = ("indoor", "outdoor", "sparse")
 MIN_HEIGHT = 16
@@ -48,15 +51,27 @@ def pick_kind(index: int, *, seed: int = 0) -> str:
     return KINDS[int(np.searchsorted(_KIND_CDF, u, side="right"))]
 
 
-def render(index: int, *, seed: int = 0, height: int = 256, kind: str | None = None) -> np.ndarray:
+def render(
+    index: int,
+    *,
+    seed: int = 0,
+    height: int = 256,
+    kind: str | None = None,
+    textures: TextureBank | None = None,
+    texture_probability: float = 0.5,
+) -> np.ndarray:
     """Render upright panorama `index` of the synthetic set `seed` as uint8 ``height×2·height×3`` RGB.
 
-    Deterministic in (seed, index, kind): the same call returns identical bytes, whatever the call order or
-    global RNG state. ``kind=None`` draws the kind from (seed, index) (see :func:`pick_kind`), and then gives
-    the same image as passing that kind explicitly. Any ``height >= 16``; the scene does not depend on it.
+    Deterministic in (seed, index, kind, textures): the same call returns identical bytes, whatever the call
+    order or global RNG state. ``kind=None`` draws the kind from (seed, index) (see :func:`pick_kind`), and then
+    gives the same image as passing that kind explicitly. Any ``height >= 16``; the scene does not depend on it.
+    With ``textures``, the walls (facades outdoors) and the floor (the ground) each take a patch of the bank with
+    probability ``texture_probability``, drawn from a stream of their own: the scene's layout, lights and
+    colours elsewhere are those of the same call without a bank.
 
     Raises:
-        ValueError: `index` or `seed` not a non-negative integer, `height` < 16, or an unknown `kind`.
+        ValueError: `index` or `seed` not a non-negative integer, `height` < 16, an unknown `kind`, or
+            `texture_probability` outside [0, 1].
     """
     index = _check_int("index", index, 0)
     seed = _check_int("seed", seed, 0)
@@ -67,11 +82,26 @@ def render(index: int, *, seed: int = 0, height: int = 256, kind: str | None = N
         raise ValueError(f"render: kind must be one of {KINDS} or None, got {kind!r}")
     # One independent stream per kind, so that kind=None and the explicit kind agree.
     rng = np.random.default_rng([seed, index, 1 + KINDS.index(kind)])
+    picked = _pick_textures(textures, texture_probability, np.random.default_rng([seed, index, 11 + KINDS.index(kind)]))
     if kind == "indoor":
-        image = render_indoor(rng, height)
+        image = render_indoor(rng, height, picked)
     else:
-        image = render_outdoor(rng, height, sparse=kind == "sparse")
+        image = render_outdoor(rng, height, sparse=kind == "sparse", textures=picked)
     return _to_uint8(image, rng)
+
+
+def _pick_textures(bank: TextureBank | None, probability: float, rng: np.random.Generator) -> dict[str, Texture]:
+    """The bank's patches for a scene's walls and ground, each with `probability` (none without a bank)."""
+    if not 0 <= probability <= 1:
+        raise ValueError(f"render: texture_probability must be in [0, 1], got {probability}")
+    picked: dict[str, Texture] = {}
+    if bank is None:
+        return picked
+    for name, pool in (("wall", bank.walls), ("ground", bank.grounds)):
+        draw, which = rng.random(), rng.integers(1 << 31)
+        if pool and draw < probability:
+            picked[name] = pool[which % len(pool)]
+    return picked
 
 
 def _tone_curve(x: np.ndarray) -> np.ndarray:

@@ -15,6 +15,7 @@ import numpy as np
 
 from upright.synthetic import _noise as nz
 from upright.synthetic._trace import Box, Frame, GBuffer, Surface, surface, trace_box, trace_room
+from upright.synthetic.textures import Texture, textured_colour
 
 WALL, FLOOR, CEILING, FURNITURE = 1, 2, 3, 4
 
@@ -83,6 +84,8 @@ class Room:
     ceiling_tiles: bool = False
     ambient: float = 0.5
     grids: tuple[np.ndarray, np.ndarray] = (np.zeros(1), np.zeros(1))
+    wall_texture: Texture | None = None  # a real patch instead of the wall colours (not on brick walls)
+    floor_texture: Texture | None = None
 
 
 def _pick(rng: np.random.Generator, palette: np.ndarray, jitter: float = 0.04) -> np.ndarray:
@@ -209,9 +212,12 @@ def _place_furniture(rng: np.random.Generator, room: Room) -> None:
             room.box_colours.append(colour)
 
 
-def render_indoor(rng: np.random.Generator, height: int) -> np.ndarray:
-    """Linear-ish RGB float32 H×W×3 render of a random room."""
+def render_indoor(rng: np.random.Generator, height: int, textures: dict[str, Texture] | None = None) -> np.ndarray:
+    """Linear-ish RGB float32 H×W×3 render of a random room; ``textures`` (``"wall"``, ``"ground"``: real
+    patches of :mod:`upright.synthetic.textures`) replace the walls' and the floor's colours."""
     room = layout(rng)
+    textures = textures or {}
+    room.wall_texture, room.floor_texture = textures.get("wall"), textures.get("ground")
     frame = Frame(height, room.yaw)
     gb = GBuffer(frame.h, frame.w)
     trace_room(frame, gb, room.camera, room.size, (WALL, FLOOR, CEILING))
@@ -282,7 +288,10 @@ def _shade_walls(s: Surface, room: Room) -> tuple[np.ndarray, np.ndarray, np.nda
     colours = room.wall_colours
     if room.wall_style == "bricks":
         colours = np.broadcast_to(np.array([0.62, 0.36, 0.28], np.float32), colours.shape)
-    albedo = colours[wall] * shade[:, None]
+    if room.wall_texture is not None and room.wall_style != "bricks":
+        albedo = textured_colour(room.wall_texture, colours[0], u, v, fp, room.camera[2]) * shade[:, None]
+    else:
+        albedo = colours[wall] * shade[:, None]
     emission = np.zeros_like(albedo)
     walls = {op.wall for op in room.openings}
     on_wall = {k: np.flatnonzero(wall == k) for k in walls}
@@ -347,7 +356,10 @@ def _shade_floor(s: Surface, room: Room) -> tuple[np.ndarray, np.ndarray, np.nda
         shade += 0.08 * nz.fbm(u * 30, v * 30, g1, fp * 30, octaves=2)
     else:
         shade += 0.1 * nz.fbm(u * 0.7, v * 0.7, g1, fp * 0.7)
-    albedo = room.floor_colour * shade[:, None]
+    if room.floor_texture is not None:
+        albedo = textured_colour(room.floor_texture, room.floor_colour, u, v, fp) * shade[:, None]
+    else:
+        albedo = room.floor_colour * shade[:, None]
     ao = _corner_ao(np.minimum(np.minimum(u, sx - u), np.minimum(v, sy - v)), 0.4)
     # Contact shadows under furniture, wider under raised boxes (table tops).
     for box in room.boxes:

@@ -24,6 +24,7 @@ from upright.synthetic._trace import (
     trace_ground,
     trace_sphere,
 )
+from upright.synthetic.textures import Texture, textured_colour
 
 SKY, GROUND, BUILDING, POLE, TRUNK, CROWN, HILL = 0, 1, 2, 3, 4, 5, 6
 CAMERA = (0.0, 0.0, 1.5)
@@ -85,6 +86,8 @@ class Scene:
     grids: tuple[np.ndarray, np.ndarray] = (np.zeros(1), np.zeros(1))
     ambient: float = 0.5
     sun_power: float = 0.8
+    wall_texture: Texture | None = None  # a real patch instead of the facade colours
+    ground_texture: Texture | None = None  # ... and of the ground's (not the sea)
 
 
 def _pick(rng: np.random.Generator, palette: np.ndarray, jitter: float = 0.05) -> np.ndarray:
@@ -198,9 +201,14 @@ def _on_road(road: tuple[float, float, float] | None, box: Box) -> bool:
     return not (np.all(across > lim) or np.all(across < -lim))
 
 
-def render_outdoor(rng: np.random.Generator, height: int, sparse: bool) -> np.ndarray:
-    """Linear-ish RGB float32 H×W×3 render of a random landscape."""
+def render_outdoor(
+    rng: np.random.Generator, height: int, sparse: bool, textures: dict[str, Texture] | None = None
+) -> np.ndarray:
+    """Linear-ish RGB float32 H×W×3 render of a random landscape; ``textures`` (``"wall"``, ``"ground"``: real
+    patches of :mod:`upright.synthetic.textures`) replace the facades' and the ground's colours."""
     scene = layout(rng, sparse)
+    textures = textures or {}
+    scene.wall_texture, scene.ground_texture = textures.get("wall"), textures.get("ground")
     frame = Frame(height, scene.yaw)
     gb = GBuffer(frame.h, frame.w)
     trace_ground(frame, gb, CAMERA, GROUND)
@@ -318,6 +326,8 @@ def _shade_ground(s: Surface, scene: Scene, sky_colour, frame: Frame) -> np.ndar
     # One broad fbm (10 m patches down to ~0.5 m) and one fine grain layer; dry patches reuse the broad one.
     broad = nz.fbm(u * 0.08, v * 0.08, g0, fp * 0.08, octaves=4, gain=0.6)
     fine = nz.fbm(u * 6, v * 6, g1, fp * 6, octaves=2)
+    if scene.ground_texture is not None:
+        base = textured_colour(scene.ground_texture, base, u, v, fp)
     colour = base * (1 + 0.3 * broad + 0.12 * fine)[:, None]
     if scene.ground == "grass":
         dry = np.clip(broad * 2.5 - 0.3, 0, 1)
@@ -364,6 +374,8 @@ def _shade_buildings(s: Surface, scene: Scene, sky_colour, frame: Frame) -> np.n
     fp = s.footprint
     b = scene.buildings
     colour = np.stack([x.colour for x in b])[s.obj]
+    if scene.wall_texture is not None:
+        colour = textured_colour(scene.wall_texture, colour.mean(0), s.u, s.v, fp, CAMERA[2])
     pu = np.array([x.period[0] for x in b], np.float32)[s.obj]
     pv = np.array([x.period[1] for x in b], np.float32)[s.obj]
     fu = np.array([x.fill[0] for x in b], np.float32)[s.obj]
