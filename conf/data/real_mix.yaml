@@ -42,6 +42,7 @@ train:
       # P(a scene's walls, and apart its floor, wear a patch cut from a trainable real panorama)
       texture_probability: 0.0
       texture_roots: [ "${data.source.real_train}", "${data.source.real_train2}" ]
+      clutter: 0.0          # extra objects per scene: ~3·clutter pictures + furniture, or street furniture + poles
     real_train:
       _target_: upright.data.FolderPanoramas
       _partial_: true

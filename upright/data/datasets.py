@@ -89,6 +89,8 @@ class SyntheticPanoramas(PanoramaDataset):
             where ``texture_probability`` > 0.
         texture_probability: the chance that a scene's walls (facades) and, apart, its floor (ground) take one
             of those real patches instead of their procedural colours.
+        clutter: extra objects per scene (:func:`upright.synthetic.render`): pictures and furniture indoors,
+            street furniture and poles outdoors, about 3·clutter of each; 0 renders the plain scenes.
     """
 
     def __init__(
@@ -101,17 +103,20 @@ class SyntheticPanoramas(PanoramaDataset):
         cache: bool = True,
         texture_roots: Sequence[str | Path] = (),
         texture_probability: float = 0.0,
+        clutter: float = 0.0,
     ) -> None:
         super().__init__(height, tilts)
         if length < 1:
             raise ValueError(f"length must be positive, got {length}")
         if not 0 <= texture_probability <= 1:
             raise ValueError(f"texture_probability must be in [0, 1], got {texture_probability}")
+        if clutter < 0:
+            raise ValueError(f"clutter must be >= 0, got {clutter}")
         if texture_probability > 0 and not texture_roots:
             raise ValueError("texture_probability > 0 needs texture_roots: folders of real upright panoramas")
         self.length, self.seed, self.kind, self.cache = int(length), int(seed), kind, cache
         self.texture_roots = [Path(r).expanduser() for r in texture_roots] if texture_probability > 0 else []
-        self.texture_probability = float(texture_probability)
+        self.texture_probability, self.clutter = float(texture_probability), float(clutter)
         self._textures: TextureBank | None = None
         self._images: torch.Tensor | None = None
 
@@ -150,6 +155,7 @@ class SyntheticPanoramas(PanoramaDataset):
             kind=self.kind,
             textures=self.texture_bank(),
             texture_probability=self.texture_probability,
+            clutter=self.clutter,
         )
 
     def load(self, index: int) -> tuple[np.ndarray, int]:
@@ -160,7 +166,8 @@ class SyntheticPanoramas(PanoramaDataset):
 
     def source(self, index: int) -> str:
         textured = f":textures{self.texture_probability:g}" if self.texture_roots else ""
-        return f"synthetic:{self.seed}:{index}{textured}"
+        cluttered = f":clutter{self.clutter:g}" if self.clutter else ""
+        return f"synthetic:{self.seed}:{index}{textured}{cluttered}"
 
 
 # Real panoramas are read at this height to cut texture patches: 64 texels over 62° need ~0.7° per pixel.

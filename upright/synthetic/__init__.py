@@ -59,6 +59,7 @@ def render(
     kind: str | None = None,
     textures: TextureBank | None = None,
     texture_probability: float = 0.5,
+    clutter: float = 0.0,
 ) -> np.ndarray:
     """Render upright panorama `index` of the synthetic set `seed` as uint8 ``height×2·height×3`` RGB.
 
@@ -67,11 +68,13 @@ def render(
     gives the same image as passing that kind explicitly. Any ``height >= 16``; the scene does not depend on it.
     With ``textures``, the walls (facades outdoors) and the floor (the ground) each take a patch of the bank with
     probability ``texture_probability``, drawn from a stream of their own: the scene's layout, lights and
-    colours elsewhere are those of the same call without a bank.
+    colours elsewhere are those of the same call without a bank. ``clutter`` > 0 adds, from one more stream of
+    its own, about 3·clutter framed pictures and 3·clutter pieces of furniture to a room, or 3·clutter pieces of
+    street furniture (cars, kiosks, benches, bins) and 3·clutter poles to a non-sparse outdoor scene.
 
     Raises:
-        ValueError: `index` or `seed` not a non-negative integer, `height` < 16, an unknown `kind`, or
-            `texture_probability` outside [0, 1].
+        ValueError: `index` or `seed` not a non-negative integer, `height` < 16, an unknown `kind`,
+            `texture_probability` outside [0, 1], or a negative `clutter`.
     """
     index = _check_int("index", index, 0)
     seed = _check_int("seed", seed, 0)
@@ -83,10 +86,13 @@ def render(
     # One independent stream per kind, so that kind=None and the explicit kind agree.
     rng = np.random.default_rng([seed, index, 1 + KINDS.index(kind)])
     picked = _pick_textures(textures, texture_probability, np.random.default_rng([seed, index, 11 + KINDS.index(kind)]))
+    if not clutter >= 0:
+        raise ValueError(f"render: clutter must be >= 0, got {clutter}")
+    clutter_rng = np.random.default_rng([seed, index, 21 + KINDS.index(kind)])
     if kind == "indoor":
-        image = render_indoor(rng, height, picked)
+        image = render_indoor(rng, height, picked, clutter, clutter_rng)
     else:
-        image = render_outdoor(rng, height, sparse=kind == "sparse", textures=picked)
+        image = render_outdoor(rng, height, kind == "sparse", picked, clutter, clutter_rng)
     return _to_uint8(image, rng)
 
 

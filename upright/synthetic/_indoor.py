@@ -57,7 +57,7 @@ FURNITURE_COLOURS = np.array(
 class Opening:
     """A door or window on wall `wall` (0..3): u in [u0, u1] along the wall, height in [v0, v1]."""
 
-    kind: str  # "door", "doorway" (open, dark) or "window"
+    kind: str  # "door", "doorway" (open, dark), "window" or "picture" (hung on the wall)
     wall: int
     u0: float
     u1: float
@@ -86,6 +86,19 @@ class Room:
     grids: tuple[np.ndarray, np.ndarray] = (np.zeros(1), np.zeros(1))
     wall_texture: Texture | None = None  # a real patch instead of the wall colours (not on brick walls)
     floor_texture: Texture | None = None
+
+
+PICTURE_COLOURS = np.array(
+    [
+        [0.75, 0.30, 0.22],
+        [0.25, 0.40, 0.65],
+        [0.85, 0.75, 0.35],
+        [0.30, 0.55, 0.35],
+        [0.90, 0.90, 0.88],
+        [0.2, 0.2, 0.2],
+    ],
+    np.float32,
+)
 
 
 def _pick(rng: np.random.Generator, palette: np.ndarray, jitter: float = 0.04) -> np.ndarray:
@@ -166,11 +179,31 @@ def _place_lights(rng: np.random.Generator, room: Room) -> None:
             room.point_lights.append((x, y, sz - 0.3, power))
 
 
-def _place_furniture(rng: np.random.Generator, room: Room) -> None:
-    """2–6 pieces: cabinets and sofas against walls, free-standing tables on four legs, crates."""
+def add_clutter(rng: np.random.Generator, room: Room, amount: float) -> None:
+    """More of a lived-in room: about 3·amount framed pictures (posters, paintings, screens) hung at eye level
+    and 3·amount more pieces of furniture, none over a door or window."""
+    for _ in range(int(rng.poisson(3 * amount))):
+        width, tall = rng.uniform(0.3, 1.3), rng.uniform(0.3, 0.9)
+        bottom = rng.uniform(0.9, 1.6)
+        top = min(bottom + tall, room.size[2] - 0.15)
+        wall = int(rng.integers(4))
+        length = wall_length(room.size, wall)
+        if length < width + 0.6 or top - bottom < 0.2:
+            continue
+        u0 = rng.uniform(0.3, length - width - 0.3)
+        if any(op.wall == wall and u0 < op.u1 + 0.15 and u0 + width > op.u0 - 0.15 for op in room.openings):
+            continue
+        colour = _pick(rng, PICTURE_COLOURS, 0.15)
+        room.openings.append(Opening("picture", wall, u0, u0 + width, bottom, top, colour))
+    _place_furniture(rng, room, int(rng.poisson(3 * amount)))
+
+
+def _place_furniture(rng: np.random.Generator, room: Room, count: int | None = None) -> None:
+    """`count` pieces (default 2–6): cabinets and sofas against walls, free-standing tables on four legs,
+    crates."""
     sx, sy, _ = room.size
     cx, cy, _ = room.camera
-    for _ in range(int(rng.integers(2, 7))):
+    for _ in range(int(rng.integers(2, 7)) if count is None else count):
         kind = rng.choice(["cabinet", "low", "table", "crate"])
         for _ in range(10):
             if kind == "table":
@@ -212,10 +245,19 @@ def _place_furniture(rng: np.random.Generator, room: Room) -> None:
             room.box_colours.append(colour)
 
 
-def render_indoor(rng: np.random.Generator, height: int, textures: dict[str, Texture] | None = None) -> np.ndarray:
+def render_indoor(
+    rng: np.random.Generator,
+    height: int,
+    textures: dict[str, Texture] | None = None,
+    clutter: float = 0.0,
+    clutter_rng: np.random.Generator | None = None,
+) -> np.ndarray:
     """Linear-ish RGB float32 H×W×3 render of a random room; ``textures`` (``"wall"``, ``"ground"``: real
-    patches of :mod:`upright.synthetic.textures`) replace the walls' and the floor's colours."""
+    patches of :mod:`upright.synthetic.textures`) replace the walls' and the floor's colours; ``clutter`` > 0
+    adds framed pictures on the walls and more furniture, drawn from ``clutter_rng``."""
     room = layout(rng)
+    if clutter > 0:
+        add_clutter(clutter_rng or rng, room, clutter)
     textures = textures or {}
     room.wall_texture, room.floor_texture = textures.get("wall"), textures.get("ground")
     frame = Frame(height, room.yaw)
@@ -313,6 +355,8 @@ def _paint_opening(
     frame_cov = nz.box(u, op.u0 - 0.06, op.u1 + 0.06, fp) * nz.box(v, op.v0 - 0.06, op.v1 + 0.06, fp)
     inner = nz.box(u, op.u0, op.u1, fp) * nz.box(v, op.v0, op.v1, fp)
     frame_colour = np.float32(0.92) if op.kind == "window" else op.colour * 0.8
+    if op.kind == "picture":
+        frame_colour = np.float32(0.12 + 0.7 * g1[int(op.u0 * 97) % g1.size] ** 2)  # black, wood or white
     a = albedo + (frame_colour - albedo) * frame_cov[:, None]
     e = np.zeros_like(a)
     if op.kind == "window":
@@ -325,6 +369,11 @@ def _paint_opening(
         outside = 0.55 + 0.45 * np.clip((z - room.camera[2]) / 0.05 + 0.5, 0, 1)
         e = (glass * outside)[:, None] * op.colour
         a = a * (1 - glass)[:, None]
+    elif op.kind == "picture":
+        # A painting or poster: blotches of its colour, lighter towards its top (a landscape, a window view).
+        paint = 1 + 0.35 * nz.fbm(u * 5, v * 5, g1, fp * 5, octaves=3) + 0.25 * (v - op.v0) / (op.v1 - op.v0)
+        picture = op.colour * paint[:, None]
+        a = a + (picture - a) * inner[:, None]
     elif op.kind == "doorway":
         a = a + (np.float32(0.08) - a) * inner[:, None]
     else:

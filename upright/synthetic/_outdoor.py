@@ -26,7 +26,7 @@ from upright.synthetic._trace import (
 )
 from upright.synthetic.textures import Texture, textured_colour
 
-SKY, GROUND, BUILDING, POLE, TRUNK, CROWN, HILL = 0, 1, 2, 3, 4, 5, 6
+SKY, GROUND, BUILDING, POLE, TRUNK, CROWN, HILL, CLUTTER = 0, 1, 2, 3, 4, 5, 6, 7
 CAMERA = (0.0, 0.0, 1.5)
 HILL_DISTANCE = 1e4  # metres: the hill band is a backdrop behind every object
 
@@ -88,6 +88,13 @@ class Scene:
     sun_power: float = 0.8
     wall_texture: Texture | None = None  # a real patch instead of the facade colours
     ground_texture: Texture | None = None  # ... and of the ground's (not the sea)
+    clutter: list[tuple[Box, np.ndarray]] = field(default_factory=list)  # cars, kiosks, benches, bins
+
+
+CLUTTER_COLOURS = np.array(
+    [[0.7, 0.1, 0.1], [0.15, 0.2, 0.45], [0.85, 0.85, 0.85], [0.1, 0.1, 0.1], [0.5, 0.5, 0.52], [0.35, 0.3, 0.2]],
+    np.float32,
+)
 
 
 def _pick(rng: np.random.Generator, palette: np.ndarray, jitter: float = 0.05) -> np.ndarray:
@@ -191,6 +198,29 @@ def _place_objects(rng: np.random.Generator, scene: Scene) -> None:
         scene.trees.append((x, y, rng.uniform(0.1, 0.3), rng.uniform(1.8, 4.0), big))
 
 
+def add_clutter(rng: np.random.Generator, scene: Scene, amount: float) -> None:
+    """Street furniture: about 3·amount boxes 3–25 m away (cars along the street grid, kiosks, benches, bins)
+    and 3·amount more poles, none on the camera or inside a building."""
+    grid_angle = scene.road[0] if scene.road is not None else rng.uniform(-math.pi, math.pi)
+    for _ in range(int(rng.poisson(3 * amount))):
+        kind = rng.choice(["car", "car", "kiosk", "bench", "bin"])
+        hx, hy, tall = {
+            "car": (rng.uniform(0.8, 1.0), rng.uniform(2.0, 2.5), rng.uniform(1.3, 1.8)),
+            "kiosk": (rng.uniform(0.8, 2.0), rng.uniform(0.8, 2.0), rng.uniform(2.2, 3.0)),
+            "bench": (rng.uniform(0.25, 0.35), rng.uniform(0.8, 1.2), rng.uniform(0.45, 0.9)),
+            "bin": (0.3, 0.3, rng.uniform(0.8, 1.1)),
+        }[kind]
+        dist, az = rng.uniform(3, 25), rng.uniform(-math.pi, math.pi)
+        angle = grid_angle + (math.pi / 2 if rng.random() < 0.5 else 0.0) + rng.normal(0, 0.05)
+        box = Box(dist * math.cos(az), dist * math.sin(az), hx, hy, 0.0, tall, angle)
+        if box.contains_xy(0, 0, margin=1.0) or any(b.box.contains_xy(box.cx, box.cy, 1.0) for b in scene.buildings):
+            continue
+        scene.clutter.append((box, _pick(rng, CLUTTER_COLOURS, 0.1)))
+    for _ in range(int(rng.poisson(3 * amount))):
+        dist, az = rng.uniform(2.5, 30), rng.uniform(-math.pi, math.pi)
+        scene.poles.append((dist * math.cos(az), dist * math.sin(az), rng.uniform(0.04, 0.12), rng.uniform(2, 6)))
+
+
 def _on_road(road: tuple[float, float, float] | None, box: Box) -> bool:
     if road is None:
         return False
@@ -202,11 +232,19 @@ def _on_road(road: tuple[float, float, float] | None, box: Box) -> bool:
 
 
 def render_outdoor(
-    rng: np.random.Generator, height: int, sparse: bool, textures: dict[str, Texture] | None = None
+    rng: np.random.Generator,
+    height: int,
+    sparse: bool,
+    textures: dict[str, Texture] | None = None,
+    clutter: float = 0.0,
+    clutter_rng: np.random.Generator | None = None,
 ) -> np.ndarray:
     """Linear-ish RGB float32 H×W×3 render of a random landscape; ``textures`` (``"wall"``, ``"ground"``: real
-    patches of :mod:`upright.synthetic.textures`) replace the facades' and the ground's colours."""
+    patches of :mod:`upright.synthetic.textures`) replace the facades' and the ground's colours; ``clutter`` > 0
+    adds street furniture and more poles (not to sparse scenes), drawn from ``clutter_rng``."""
     scene = layout(rng, sparse)
+    if clutter > 0 and not sparse:
+        add_clutter(clutter_rng or rng, scene, clutter)
     textures = textures or {}
     scene.wall_texture, scene.ground_texture = textures.get("wall"), textures.get("ground")
     frame = Frame(height, scene.yaw)
@@ -221,6 +259,8 @@ def render_outdoor(
     for k, (x, y, r, h, big) in enumerate(scene.trees):
         trace_cylinder(frame, gb, CAMERA, (x, y), r, 0.0, h + 0.5 * big, TRUNK, k)
         trace_sphere(frame, gb, CAMERA, (x, y, h + 0.7 * big), big, CROWN, k)
+    for k, (box, _) in enumerate(scene.clutter):
+        trace_box(frame, gb, CAMERA, box, CLUTTER, k)
     out = np.zeros((frame.h * frame.w, 3), np.float32)
     sky_colour = _sky_shader(scene)
     idx = np.flatnonzero(gb.mat.ravel() == SKY)
@@ -233,6 +273,7 @@ def render_outdoor(
         (POLE, _shade_poles),
         (TRUNK, _shade_trunks),
         (CROWN, _shade_crowns),
+        (CLUTTER, _shade_clutter),
     ):
         s = surface(frame, gb, CAMERA, mat)
         if s is None:
@@ -396,6 +437,14 @@ def _shade_buildings(s: Surface, scene: Scene, sky_colour, frame: Frame) -> np.n
     wall = np.where(side[:, None], wall, np.float32(0.32))
     out = wall + (glass - wall) * window[:, None]
     return out * _lambert(s, scene)[:, None]
+
+
+def _shade_clutter(s: Surface, scene: Scene, sky_colour, frame: Frame) -> np.ndarray:
+    g0, _ = scene.grids
+    colour = np.stack([c for _, c in scene.clutter])[s.obj]
+    # Darker lower part (wheels, shade under a bench), a little grain.
+    colour = colour * (1 - 0.5 * nz.box(s.pz, -1.0, 0.35, s.footprint))[:, None]
+    return colour * (1 + 0.05 * nz.fbm(s.u * 2, s.v * 2, g0, s.footprint * 2))[:, None] * _lambert(s, scene)[:, None]
 
 
 def _shade_poles(s: Surface, scene: Scene, sky_colour, frame: Frame) -> np.ndarray:

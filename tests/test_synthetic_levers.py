@@ -1,5 +1,5 @@
-"""upright.synthetic.textures: real patches on procedural surfaces (sampling, geometry of the cut, what a bank
-changes in a render and what it leaves alone) and SyntheticPanoramas' texture options."""
+"""The realism levers of the synthetic scenes: real textures (upright.synthetic.textures: sampling, the geometry of
+the cut, what a bank changes in a render and what it leaves alone) and clutter, with SyntheticPanoramas' options."""
 
 from __future__ import annotations
 
@@ -170,3 +170,26 @@ def test_synthetic_panoramas_texture_errors(tmp_path) -> None:
     data = SyntheticPanoramas(length=2, height=32, cache=False, texture_roots=[missing], texture_probability=0.5)
     with pytest.raises(FileNotFoundError, match="nowhere"):
         data[0]
+
+
+@pytest.mark.parametrize("kind", ["indoor", "outdoor"])
+def test_clutter_adds_objects_and_leaves_the_scene(kind: str) -> None:
+    changed = 0
+    for index in range(3):
+        plain = render(index, seed=1, height=64, kind=kind)
+        np.testing.assert_array_equal(plain, render(index, seed=1, height=64, kind=kind, clutter=0.0))
+        busy = render(index, seed=1, height=64, kind=kind, clutter=2.0)
+        np.testing.assert_array_equal(busy, render(index, seed=1, height=64, kind=kind, clutter=2.0))
+        changed += not np.array_equal(busy, plain)
+        # Objects stand on the floor or hang on walls: the top of the sphere (ceiling, sky) is untouched.
+        np.testing.assert_array_equal(busy[:4], plain[:4])
+    assert changed >= 2
+    # Sparse scenes stay sparse.
+    np.testing.assert_array_equal(
+        render(0, seed=1, height=32, kind="sparse", clutter=2.0), render(0, seed=1, height=32, kind="sparse")
+    )
+    with pytest.raises(ValueError, match="clutter"):
+        render(0, height=32, clutter=-1.0)
+    with pytest.raises(ValueError, match="clutter"):
+        SyntheticPanoramas(length=2, clutter=-0.5)
+    assert SyntheticPanoramas(length=2, height=32, cache=False, clutter=1.0).source(1) == "synthetic:0:1:clutter1"
