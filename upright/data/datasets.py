@@ -74,6 +74,10 @@ class PanoramaDataset(Dataset):
         }
 
 
+# Real panoramas are read at this height to cut texture patches: 64 texels over 62° need ~0.7° per pixel.
+_TEXTURE_SOURCE_HEIGHT = 256
+
+
 class SyntheticPanoramas(PanoramaDataset):
     """Procedural panoramas of :func:`upright.synthetic.render`, deterministic from (seed, index).
 
@@ -168,10 +172,6 @@ class SyntheticPanoramas(PanoramaDataset):
         textured = f":textures{self.texture_probability:g}" if self.texture_roots else ""
         cluttered = f":clutter{self.clutter:g}" if self.clutter else ""
         return f"synthetic:{self.seed}:{index}{textured}{cluttered}"
-
-
-# Real panoramas are read at this height to cut texture patches: 64 texels over 62° need ~0.7° per pixel.
-_TEXTURE_SOURCE_HEIGHT = 256
 
 
 def read_split(split_file: str | Path, split: str) -> list[str]:

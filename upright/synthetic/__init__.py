@@ -83,12 +83,14 @@ def render(
         kind = pick_kind(index, seed=seed)
     elif kind not in KINDS:
         raise ValueError(f"render: kind must be one of {KINDS} or None, got {kind!r}")
-    # One independent stream per kind, so that kind=None and the explicit kind agree.
-    rng = np.random.default_rng([seed, index, 1 + KINDS.index(kind)])
-    picked = _pick_textures(textures, texture_probability, np.random.default_rng([seed, index, 11 + KINDS.index(kind)]))
     if not clutter >= 0:
         raise ValueError(f"render: clutter must be >= 0, got {clutter}")
-    clutter_rng = np.random.default_rng([seed, index, 21 + KINDS.index(kind)])
+    # One independent stream per kind (so that kind=None and the explicit kind agree) and per lever (so that a
+    # lever leaves the rest of the scene as it was).
+    k = KINDS.index(kind)
+    rng = np.random.default_rng([seed, index, 1 + k])
+    picked = _pick_textures(textures, texture_probability, np.random.default_rng([seed, index, 11 + k]))
+    clutter_rng = np.random.default_rng([seed, index, 21 + k])
     if kind == "indoor":
         image = render_indoor(rng, height, picked, clutter, clutter_rng)
     else:

@@ -248,17 +248,16 @@ def _place_furniture(rng: np.random.Generator, room: Room, count: int | None = N
 def render_indoor(
     rng: np.random.Generator,
     height: int,
-    textures: dict[str, Texture] | None = None,
-    clutter: float = 0.0,
-    clutter_rng: np.random.Generator | None = None,
+    textures: dict[str, Texture],
+    clutter: float,
+    clutter_rng: np.random.Generator,
 ) -> np.ndarray:
     """Linear-ish RGB float32 H×W×3 render of a random room; ``textures`` (``"wall"``, ``"ground"``: real
     patches of :mod:`upright.synthetic.textures`) replace the walls' and the floor's colours; ``clutter`` > 0
     adds framed pictures on the walls and more furniture, drawn from ``clutter_rng``."""
     room = layout(rng)
     if clutter > 0:
-        add_clutter(clutter_rng or rng, room, clutter)
-    textures = textures or {}
+        add_clutter(clutter_rng, room, clutter)
     room.wall_texture, room.floor_texture = textures.get("wall"), textures.get("ground")
     frame = Frame(height, room.yaw)
     gb = GBuffer(frame.h, frame.w)

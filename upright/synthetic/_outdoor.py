@@ -235,17 +235,16 @@ def render_outdoor(
     rng: np.random.Generator,
     height: int,
     sparse: bool,
-    textures: dict[str, Texture] | None = None,
-    clutter: float = 0.0,
-    clutter_rng: np.random.Generator | None = None,
+    textures: dict[str, Texture],
+    clutter: float,
+    clutter_rng: np.random.Generator,
 ) -> np.ndarray:
     """Linear-ish RGB float32 H×W×3 render of a random landscape; ``textures`` (``"wall"``, ``"ground"``: real
     patches of :mod:`upright.synthetic.textures`) replace the facades' and the ground's colours; ``clutter`` > 0
     adds street furniture and more poles (not to sparse scenes), drawn from ``clutter_rng``."""
     scene = layout(rng, sparse)
     if clutter > 0 and not sparse:
-        add_clutter(clutter_rng or rng, scene, clutter)
-    textures = textures or {}
+        add_clutter(clutter_rng, scene, clutter)
     scene.wall_texture, scene.ground_texture = textures.get("wall"), textures.get("ground")
     frame = Frame(height, scene.yaw)
     gb = GBuffer(frame.h, frame.w)

@@ -55,12 +55,12 @@ class Texture:
         level = np.clip(np.log2(np.maximum(footprint, 1e-12) / texel), 0, len(self.levels) - 1)
         lower = np.floor(level).astype(np.int64)
         out = np.empty((u.size, 3), np.float32)
+        s, t = u / self.metres, v / self.metres
         for k in np.unique(lower):
             at = np.flatnonzero(lower == k)
             frac = (level[at] - k).astype(np.float32)[:, None]
-            fine = _bilinear_mirrored(self.levels[k], u[at] / self.metres, v[at] / self.metres)
-            coarse_level = min(int(k) + 1, len(self.levels) - 1)
-            coarse = _bilinear_mirrored(self.levels[coarse_level], u[at] / self.metres, v[at] / self.metres)
+            fine = _bilinear_mirrored(self.levels[k], s[at], t[at])
+            coarse = _bilinear_mirrored(self.levels[min(int(k) + 1, len(self.levels) - 1)], s[at], t[at])
             out[at] = fine + (coarse - fine) * frac
         return out
 
