@@ -43,6 +43,7 @@ train:
       texture_probability: 0.0
       texture_roots: [ "${data.source.real_train}", "${data.source.real_train2}" ]
       clutter: 0.0          # extra objects per scene: ~3·clutter pictures + furniture, or street furniture + poles
+      lighting: 0.0         # P(a scene casts shadows: the sun's outdoors; the lamps' and sunlight through a window indoors)
     real_train:
       _target_: upright.data.FolderPanoramas
       _partial_: true

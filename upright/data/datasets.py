@@ -95,6 +95,8 @@ class SyntheticPanoramas(PanoramaDataset):
             of those real patches instead of their procedural colours.
         clutter: extra objects per scene (:func:`upright.synthetic.render`): pictures and furniture indoors,
             street furniture and poles outdoors, about 3·clutter of each; 0 renders the plain scenes.
+        lighting: the chance that a scene casts shadows (:func:`upright.synthetic.render`): the sun's outdoors;
+            indoors the ceiling lights' under the furniture, and often sunlight through a window.
     """
 
     def __init__(
@@ -108,6 +110,7 @@ class SyntheticPanoramas(PanoramaDataset):
         texture_roots: Sequence[str | Path] = (),
         texture_probability: float = 0.0,
         clutter: float = 0.0,
+        lighting: float = 0.0,
     ) -> None:
         super().__init__(height, tilts)
         if length < 1:
@@ -116,11 +119,14 @@ class SyntheticPanoramas(PanoramaDataset):
             raise ValueError(f"texture_probability must be in [0, 1], got {texture_probability}")
         if clutter < 0:
             raise ValueError(f"clutter must be >= 0, got {clutter}")
+        if not 0 <= lighting <= 1:
+            raise ValueError(f"lighting must be in [0, 1], got {lighting}")
         if texture_probability > 0 and not texture_roots:
             raise ValueError("texture_probability > 0 needs texture_roots: folders of real upright panoramas")
         self.length, self.seed, self.kind, self.cache = int(length), int(seed), kind, cache
         self.texture_roots = [Path(r).expanduser() for r in texture_roots] if texture_probability > 0 else []
         self.texture_probability, self.clutter = float(texture_probability), float(clutter)
+        self.lighting = float(lighting)
         self._textures: TextureBank | None = None
         self._images: torch.Tensor | None = None
 
@@ -160,6 +166,7 @@ class SyntheticPanoramas(PanoramaDataset):
             textures=self.texture_bank(),
             texture_probability=self.texture_probability,
             clutter=self.clutter,
+            lighting=self.lighting,
         )
 
     def load(self, index: int) -> tuple[np.ndarray, int]:
@@ -171,7 +178,8 @@ class SyntheticPanoramas(PanoramaDataset):
     def source(self, index: int) -> str:
         textured = f":textures{self.texture_probability:g}" if self.texture_roots else ""
         cluttered = f":clutter{self.clutter:g}" if self.clutter else ""
-        return f"synthetic:{self.seed}:{index}{textured}{cluttered}"
+        lit = f":lighting{self.lighting:g}" if self.lighting else ""
+        return f"synthetic:{self.seed}:{index}{textured}{cluttered}{lit}"
 
 
 def read_split(split_file: str | Path, split: str) -> list[str]:

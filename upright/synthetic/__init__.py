@@ -60,6 +60,7 @@ def render(
     textures: TextureBank | None = None,
     texture_probability: float = 0.5,
     clutter: float = 0.0,
+    lighting: float = 0.0,
 ) -> np.ndarray:
     """Render upright panorama `index` of the synthetic set `seed` as uint8 ``height×2·height×3`` RGB.
 
@@ -70,11 +71,14 @@ def render(
     probability ``texture_probability``, drawn from a stream of their own: the scene's layout, lights and
     colours elsewhere are those of the same call without a bank. ``clutter`` > 0 adds, from one more stream of
     its own, about 3·clutter framed pictures and 3·clutter pieces of furniture to a room, or 3·clutter pieces of
-    street furniture (cars, kiosks, benches, bins) and 3·clutter poles to a non-sparse outdoor scene.
+    street furniture (cars, kiosks, benches, bins) and 3·clutter poles to a non-sparse outdoor scene. With
+    probability ``lighting``, drawn from a stream of its own, the scene casts shadows: outdoors every object
+    shadows the sun (unless the sky is overcast); indoors the furniture shadows the ceiling lights, and in most
+    rooms with windows the sun shines in through one of them.
 
     Raises:
         ValueError: `index` or `seed` not a non-negative integer, `height` < 16, an unknown `kind`,
-            `texture_probability` outside [0, 1], or a negative `clutter`.
+            `texture_probability` or `lighting` outside [0, 1], or a negative `clutter`.
     """
     index = _check_int("index", index, 0)
     seed = _check_int("seed", seed, 0)
@@ -85,16 +89,20 @@ def render(
         raise ValueError(f"render: kind must be one of {KINDS} or None, got {kind!r}")
     if not clutter >= 0:
         raise ValueError(f"render: clutter must be >= 0, got {clutter}")
+    if not 0 <= lighting <= 1:
+        raise ValueError(f"render: lighting must be in [0, 1], got {lighting}")
     # One independent stream per kind (so that kind=None and the explicit kind agree) and per lever (so that a
     # lever leaves the rest of the scene as it was).
     k = KINDS.index(kind)
     rng = np.random.default_rng([seed, index, 1 + k])
     picked = _pick_textures(textures, texture_probability, np.random.default_rng([seed, index, 11 + k]))
     clutter_rng = np.random.default_rng([seed, index, 21 + k])
+    lighting_rng = np.random.default_rng([seed, index, 31 + k])
+    lit = bool(lighting_rng.random() < lighting)
     if kind == "indoor":
-        image = render_indoor(rng, height, picked, clutter, clutter_rng)
+        image = render_indoor(rng, height, picked, clutter, clutter_rng, lighting_rng if lit else None)
     else:
-        image = render_outdoor(rng, height, kind == "sparse", picked, clutter, clutter_rng)
+        image = render_outdoor(rng, height, kind == "sparse", picked, clutter, clutter_rng, lit)
     return _to_uint8(image, rng)
 
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from upright.synthetic import _noise as nz
+from upright.synthetic._shadow import Occluders, point_visibility, sun_visibility
 from upright.synthetic._trace import Box, Frame, GBuffer, Surface, surface, trace_box, trace_room
 from upright.synthetic.textures import Texture, textured_colour
 
@@ -86,6 +87,9 @@ class Room:
     grids: tuple[np.ndarray, np.ndarray] = (np.zeros(1), np.zeros(1))
     wall_texture: Texture | None = None  # a real patch instead of the wall colours (not on brick walls)
     floor_texture: Texture | None = None
+    shadows: bool = False  # the furniture casts the ceiling lights' shadows (and the sun's)
+    sun: np.ndarray | None = None  # unit direction towards the sun, shining in through the windows
+    sun_power: float = 0.0
 
 
 PICTURE_COLOURS = np.array(
@@ -198,6 +202,24 @@ def add_clutter(rng: np.random.Generator, room: Room, amount: float) -> None:
     _place_furniture(rng, room, int(rng.poisson(3 * amount)))
 
 
+def add_lighting(rng: np.random.Generator, room: Room) -> None:
+    """Cast shadows of the ceiling lights under and beside the furniture and, in most rooms with a window,
+    the sun shining in through one: a bright patch on the floor or a wall, crossed by the mullions' shadows."""
+    room.shadows = True
+    windows = [op for op in room.openings if op.kind == "window"]
+    if not windows or rng.random() < 0.3:
+        return
+    window = windows[rng.integers(len(windows))]
+    # Towards the outside of the window's wall (x = 0, x = sx, y = 0, y = sy), up to ~57° off its normal.
+    azimuth = (math.pi, 0.0, -math.pi / 2, math.pi / 2)[window.wall] + rng.uniform(-1.0, 1.0)
+    elevation = math.radians(rng.uniform(15, 55))
+    room.sun = np.array(
+        [math.cos(elevation) * math.cos(azimuth), math.cos(elevation) * math.sin(azimuth), math.sin(elevation)],
+        np.float32,
+    )
+    room.sun_power = rng.uniform(1.5, 3.5)
+
+
 def _place_furniture(rng: np.random.Generator, room: Room, count: int | None = None) -> None:
     """`count` pieces (default 2–6): cabinets and sofas against walls, free-standing tables on four legs,
     crates."""
@@ -251,13 +273,17 @@ def render_indoor(
     textures: dict[str, Texture],
     clutter: float,
     clutter_rng: np.random.Generator,
+    lighting_rng: np.random.Generator | None,
 ) -> np.ndarray:
     """Linear-ish RGB float32 H×W×3 render of a random room; ``textures`` (``"wall"``, ``"ground"``: real
     patches of :mod:`upright.synthetic.textures`) replace the walls' and the floor's colours; ``clutter`` > 0
-    adds framed pictures on the walls and more furniture, drawn from ``clutter_rng``."""
+    adds framed pictures on the walls and more furniture, drawn from ``clutter_rng``; ``lighting_rng`` (None:
+    no cast shadows) lights the room with cast shadows and maybe sunlight (:func:`add_lighting`)."""
     room = layout(rng)
     if clutter > 0:
         add_clutter(clutter_rng, room, clutter)
+    if lighting_rng is not None:
+        add_lighting(lighting_rng, room)
     room.wall_texture, room.floor_texture = textures.get("wall"), textures.get("ground")
     frame = Frame(height, room.yaw)
     gb = GBuffer(frame.h, frame.w)
@@ -278,9 +304,11 @@ def render_indoor(
 
 
 def _irradiance(s: Surface, room: Room) -> np.ndarray:
-    """Ambient light growing towards the ceiling (bounce light) plus Lambert point lights, no shadows."""
+    """Ambient light growing towards the ceiling (bounce light) plus Lambert point lights, shadowed by the
+    furniture when the room has cast shadows, plus the sun through the windows."""
     e = np.float32(room.ambient) * (0.55 + 0.45 * s.pz / np.float32(room.size[2]))
-    for lx, ly, lz, power in room.point_lights:
+    occluders = Occluders(boxes=room.boxes) if room.shadows and room.boxes else None
+    for (lx, ly, lz, power), (_, _, half, _) in zip(room.point_lights, room.lights, strict=True):
         qx, qy, qz = lx - s.px, ly - s.py, lz - s.pz
         ndq = s.nx * qx
         ndq += s.ny * qy
@@ -298,8 +326,54 @@ def _irradiance(s: Surface, room: Room) -> np.ndarray:
         falloff *= qx
         ndq /= falloff
         ndq *= np.float32(power)
+        if occluders is not None:
+            ndq *= point_visibility((s.px, s.py, s.pz), (lx, ly, lz), occluders, 0.5 * s.footprint, half)
         e += ndq
+    if room.sun is not None:
+        e += np.float32(room.sun_power) * _sunlight(s, room)
     return e
+
+
+def _sunlight(s: Surface, room: Room) -> np.ndarray:
+    """Lambert sun through the windows: soft-edged patches with the mullions' shadows, past the furniture."""
+    sun = room.sun
+    sx, sy, sz = room.size
+    lit = np.zeros_like(s.px)
+    idx = np.flatnonzero(s.nx * sun[0] + s.ny * sun[1] + s.nz * sun[2] > 0)
+    if idx.size == 0:
+        return lit
+    px, py, pz = s.px[idx], s.py[idx], s.pz[idx]
+    # Where the ray towards the sun leaves the room: through the wall it meets first, or the ceiling.
+    wall_x, plane_x = (1, sx) if sun[0] > 0 else (0, 0.0)
+    wall_y, plane_y = (3, sy) if sun[1] > 0 else (2, 0.0)
+    dx, dy = (float(c) if c != 0 else 1e-9 for c in sun[:2])
+    tx, ty = (np.float32(plane_x) - px) / dx, (np.float32(plane_y) - py) / dy
+    t = np.minimum(tx, ty)
+    wall = np.where(tx <= ty, wall_x, wall_y)
+    wall[(sz - pz) / sun[2] < t] = -1
+    u = np.where(wall < 2, py + t * sun[1], px + t * sun[0])
+    v = pz + t * sun[2]
+    width = 0.5 * s.footprint[idx] + 0.01 * t  # the sun's half a degree, and the pixel
+    through = np.zeros_like(px)
+    for op in (op for op in room.openings if op.kind == "window"):
+        on = np.flatnonzero(wall == op.wall)
+        w, uo, vo = width[on], u[on], v[on]
+        aperture = nz.box(uo, op.u0, op.u1, w) * nz.box(vo, op.v0, op.v1, w)
+        # The same mullions as _paint_opening draws.
+        mullion = np.maximum(
+            nz.lines(uo - (op.u0 + op.u1) / 2, 1000.0, 0.05, w),
+            nz.lines(vo - (op.v0 + 0.62 * (op.v1 - op.v0)), 1000.0, 0.05, w),
+        )
+        through[on] += aperture * (1 - mullion)
+    sunny = np.flatnonzero(through > 0)
+    if sunny.size == 0:
+        return lit
+    idx, through = idx[sunny], through[sunny]
+    lit[idx] = (s.nx[idx] * sun[0] + s.ny[idx] * sun[1] + s.nz[idx] * sun[2]) * through
+    if room.boxes:
+        points = (s.px[idx], s.py[idx], s.pz[idx])
+        lit[idx] *= sun_visibility(points, sun, Occluders(boxes=room.boxes), 0.5 * s.footprint[idx])
+    return lit
 
 
 def _corner_ao(dist: np.ndarray, strength: float = 0.35, scale: float = 0.25) -> np.ndarray:

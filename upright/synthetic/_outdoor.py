@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from upright.synthetic import _noise as nz
+from upright.synthetic._shadow import Occluders, sun_visibility
 from upright.synthetic._trace import (
     Box,
     Frame,
@@ -89,6 +90,7 @@ class Scene:
     wall_texture: Texture | None = None  # a real patch instead of the facade colours
     ground_texture: Texture | None = None  # ... and of the ground's (not the sea)
     clutter: list[tuple[Box, np.ndarray]] = field(default_factory=list)  # cars, kiosks, benches, bins
+    occluders: Occluders | None = None  # what casts the sun's shadows (None: no cast shadows)
 
 
 CLUTTER_COLOURS = np.array(
@@ -238,13 +240,17 @@ def render_outdoor(
     textures: dict[str, Texture],
     clutter: float,
     clutter_rng: np.random.Generator,
+    shadows: bool,
 ) -> np.ndarray:
     """Linear-ish RGB float32 H×W×3 render of a random landscape; ``textures`` (``"wall"``, ``"ground"``: real
     patches of :mod:`upright.synthetic.textures`) replace the facades' and the ground's colours; ``clutter`` > 0
-    adds street furniture and more poles (not to sparse scenes), drawn from ``clutter_rng``."""
+    adds street furniture and more poles (not to sparse scenes), drawn from ``clutter_rng``; ``shadows``: every
+    object casts the sun's shadow (on the ground and on each other), unless the sky is overcast."""
     scene = layout(rng, sparse)
     if clutter > 0 and not sparse:
         add_clutter(clutter_rng, scene, clutter)
+    if shadows and not scene.sky.overcast:
+        scene.occluders = occluders(scene)
     scene.wall_texture, scene.ground_texture = textures.get("wall"), textures.get("ground")
     frame = Frame(height, scene.yaw)
     gb = GBuffer(frame.h, frame.w)
@@ -342,10 +348,24 @@ def _trace_hills(frame: Frame, gb: GBuffer, scene: Scene) -> None:
         gb.write(win, hit, t=HILL_DISTANCE, mat=HILL, obj=0, nx=0.0, ny=0.0, nz=1.0, u=dx[hit], v=dz[hit])
 
 
+def occluders(scene: Scene) -> Occluders:
+    """The scene's solid objects: buildings and street furniture, poles and trunks, tree crowns."""
+    return Occluders(
+        boxes=[b.box for b in scene.buildings] + [box for box, _ in scene.clutter],
+        cylinders=[(x, y, r, 0.0, h) for x, y, r, h in scene.poles]
+        + [(x, y, r, 0.0, h + 0.5 * big) for x, y, r, h, big in scene.trees],
+        spheres=[(x, y, h + 0.7 * big, big) for x, y, _, h, big in scene.trees],
+    )
+
+
 def _lambert(s: Surface, scene: Scene) -> np.ndarray:
-    """Sky light (more on upward faces) plus direct sun, no shadows."""
+    """Sky light (more on upward faces) plus direct sun, past the scene's occluders when it casts shadows."""
     sun = scene.sky.sun
     ndl = np.maximum(s.nx * sun[0] + s.ny * sun[1] + s.nz * sun[2], 0)
+    if scene.occluders is not None:
+        lit = np.flatnonzero(ndl > 0)
+        points = (s.px[lit], s.py[lit], s.pz[lit])
+        ndl[lit] *= sun_visibility(points, sun, scene.occluders, 0.5 * s.footprint[lit])
     return np.float32(scene.ambient) * (0.7 + 0.3 * s.nz) + np.float32(scene.sun_power) * ndl
 
 
