@@ -17,6 +17,8 @@ Textures are functions of world coordinates, band-limited by the pixel footprint
 resolution independent: ``render(i, height=64)`` looks like a downscaled ``render(i, height=512)``. With a
 :class:`~upright.synthetic.textures.TextureBank` (patches cut from real upright panoramas), walls, floors,
 facades and the ground take real textures instead (``render(i, textures=bank)``), sampled the same way.
+``render(i, lighting=p)`` makes a scene cast shadows with probability p (the sun's outdoors; the lamps' and
+sunlight through a window indoors), with penumbrae band-limited the same way.
 """
 
 from __future__ import annotations
