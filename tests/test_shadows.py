@@ -220,3 +220,18 @@ def test_lighting_argument_errors_and_dataset() -> None:
     data = SyntheticPanoramas(length=2, height=32, cache=False, lighting=0.5)
     assert data.source(1) == "synthetic:0:1:lighting0.5"
     np.testing.assert_array_equal(data[1]["upright"].permute(1, 2, 0).numpy(), render(1, height=32, lighting=0.5))
+
+
+def test_benchmark_synthetic_times_the_levers(tmp_path, capsys) -> None:
+    import argparse
+    import json
+
+    from upright.benchmarks import synthetic as bench
+
+    out = tmp_path / "synthetic.json"
+    args = argparse.Namespace(count=1, height=16, json=str(out), clutter=1.0, lighting=1.0)
+    result = bench.run(args)
+    assert result["lighting"] == 1.0 and result["clutter"] == 1.0
+    assert set(result["kinds"]) == {"indoor", "outdoor", "sparse", "mixed"}
+    assert json.loads(out.read_text())["lighting"] == 1.0
+    assert "lighting 1" in capsys.readouterr().out

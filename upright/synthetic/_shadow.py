@@ -91,18 +91,27 @@ def point_visibility(
     """
     px, py, pz = points
     lx, ly, lz = light
+    ex, ey, ez = lx - px, ly - py, lz - pz
+    dist = np.sqrt(ex * ex + ey * ey + ez * ez) + np.float32(_TINY)
     vis = np.ones(px.shape, np.float32)
-    for kind, shape, _, _, _, top in occluders._shapes():
-        # Below a light above the occluder's top, a point above that top sees the light past it.
-        idx = np.flatnonzero(pz < top) if lz >= top else np.arange(px.size)
+    for kind, shape, cx, cy, radius, top in occluders._shapes():
+        if lz >= top:
+            # The segment to a light above the occluder's top clears it once above that top: only points
+            # below the top whose segment, up to that height, passes over the occluder's footprint.
+            below = np.flatnonzero(pz < top)
+            frac = (top - pz[below]) / np.maximum(ez[below], _TINY)
+            sx, sy = ex[below] * frac, ey[below] * frac
+            wx, wy = cx - px[below], cy - py[below]
+            along = np.clip((wx * sx + wy * sy) / np.maximum(sx * sx + sy * sy, _TINY), 0, 1)
+            miss_x, miss_y = wx - along * sx, wy - along * sy
+            idx = below[miss_x * miss_x + miss_y * miss_y <= radius * radius]
+        else:
+            idx = np.arange(px.size)
         if idx.size == 0:
             continue
-        qx, qy, qz = px[idx], py[idx], pz[idx]
-        dx, dy, dz = lx - qx, ly - qy, lz - qz
-        dist = np.sqrt(dx * dx + dy * dy + dz * dz) + np.float32(_TINY)
-        dx, dy, dz = dx / dist, dy / dist, dz / dist
-        entry, chord = _CHORDS[kind](shape, (qx, qy, qz), (dx, dy, dz), dist)
-        width = blur[idx] + size * entry / np.maximum(dist - entry, 0.1)
+        d = dist[idx]
+        entry, chord = _CHORDS[kind](shape, (px[idx], py[idx], pz[idx]), (ex[idx] / d, ey[idx] / d, ez[idx] / d), d)
+        width = blur[idx] + size * entry / np.maximum(d - entry, 0.1)
         vis[idx] *= np.clip(1 - chord / (2 * width), 0, 1)
     return vis
 
@@ -115,8 +124,8 @@ def _interval(t0: np.ndarray, t1: np.ndarray, tmax) -> tuple[np.ndarray, np.ndar
 
 
 def _nonzero(d):
-    """`d` with zeros moved to a tiny value of the same side (keeps the slab maths finite)."""
-    return np.where(np.abs(d) < _TINY, _TINY, d)
+    """`d` moved off zero by a negligible amount (keeps the slab maths finite)."""
+    return d + np.copysign(_TINY, d)
 
 
 def _box_chord(box: Box, q, d, tmax=np.inf):
