@@ -157,12 +157,12 @@ def test_sunlight_through_a_window_onto_the_floor() -> None:
     room.openings = [_indoor.Opening("window", 2, 1.0, 2.0, 1.0, 2.0, np.ones(3, np.float32))]
     room.sun = _sun(45.0, -90.0)
     floor = _floor([(1.25, 1.3), (1.25, 0.5), (1.25, 2.5), (2.5, 1.3), (1.5, 1.3), (1.25, 1.62), (1.75, 1.8)])
-    lit = _indoor._sunlight(floor, room)
+    lit = _indoor._sunlight(floor, room, None)
     cos45 = math.sqrt(0.5)
     np.testing.assert_allclose(lit, [cos45, 0, 0, 0, 0, 0, cos45], atol=1e-5)
     # A crate in the beam shadows the patch behind it.
-    room.boxes = [Box(1.25, 0.6, 0.2, 0.2, 0.0, 0.9)]
-    assert _indoor._sunlight(floor, room)[0] == 0
+    crate = Occluders(boxes=[Box(1.25, 0.6, 0.2, 0.2, 0.0, 0.9)])
+    assert _indoor._sunlight(floor, room, crate)[0] == 0
 
 
 def test_the_sun_shines_in_through_a_window() -> None:

@@ -330,16 +330,17 @@ def _irradiance(s: Surface, room: Room) -> np.ndarray:
             ndq *= point_visibility((s.px, s.py, s.pz), (lx, ly, lz), occluders, 0.5 * s.footprint, half)
         e += ndq
     if room.sun is not None:
-        e += np.float32(room.sun_power) * _sunlight(s, room)
+        e += np.float32(room.sun_power) * _sunlight(s, room, occluders)
     return e
 
 
-def _sunlight(s: Surface, room: Room) -> np.ndarray:
-    """Lambert sun through the windows: soft-edged patches with the mullions' shadows, past the furniture."""
+def _sunlight(s: Surface, room: Room, occluders: Occluders | None) -> np.ndarray:
+    """Lambert sun through the windows: soft-edged patches with the mullions' shadows, past `occluders`."""
     sun = room.sun
     sx, sy, sz = room.size
     lit = np.zeros_like(s.px)
-    idx = np.flatnonzero(s.nx * sun[0] + s.ny * sun[1] + s.nz * sun[2] > 0)
+    ndl = s.nx * sun[0] + s.ny * sun[1] + s.nz * sun[2]
+    idx = np.flatnonzero(ndl > 0)
     if idx.size == 0:
         return lit
     px, py, pz = s.px[idx], s.py[idx], s.pz[idx]
@@ -369,10 +370,10 @@ def _sunlight(s: Surface, room: Room) -> np.ndarray:
     if sunny.size == 0:
         return lit
     idx, through = idx[sunny], through[sunny]
-    lit[idx] = (s.nx[idx] * sun[0] + s.ny[idx] * sun[1] + s.nz[idx] * sun[2]) * through
-    if room.boxes:
+    lit[idx] = ndl[idx] * through
+    if occluders is not None:
         points = (s.px[idx], s.py[idx], s.pz[idx])
-        lit[idx] *= sun_visibility(points, sun, Occluders(boxes=room.boxes), 0.5 * s.footprint[idx])
+        lit[idx] *= sun_visibility(points, sun, occluders, 0.5 * s.footprint[idx])
     return lit
 
 
