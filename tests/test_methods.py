@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import json
 import math
 
 import numpy as np
@@ -408,8 +409,24 @@ def test_benchmark_real_scores_every_image_of_several_folders(tmp_path) -> None:
     assert scores["all@±20"]["acc@2"] == 1.0
     assert sum(b["n"] for b in scores["reliability"]) == 3
     (tmp_path / "a" / "SPLITS.md").write_text("## dev\n- room_1\n")
-    args.root, args.split = str(tmp_path / "a"), "dev"
-    assert run(args)["samples"] == 1
+    args.root, args.split, args.ranges = str(tmp_path / "a"), "dev", "20,40"
+    args.per_sample = str(tmp_path / "answers.jsonl")
+    assert run(args)["samples"] == 2
+    # --per-sample: one line per row and sample, which `upright benchmark compare` pairs
+    records = [json.loads(line) for line in (tmp_path / "answers.jsonl").read_text().splitlines()]
+    assert [(r["row"], r["name"], r["range"], r["seed"]) for r in records] == [
+        ("vp", "room_1", 20, 0),
+        ("vp", "room_1", 40, 0),
+    ]
+    for r in records:  # a declined sample: no angles, error 180
+        truth = up_vector(r["gt_pitch"], r["gt_roll"]).double().numpy()
+        if r["pitch"] is None:
+            assert r["error_deg"] == 180.0 and r["source"] == "declined"
+        else:
+            found = up_vector(r["pitch"], r["roll"]).double().numpy()
+            assert _angle(found, truth) == pytest.approx(r["error_deg"], abs=1e-3)  # float32 up vectors
+    assert any(r["pitch"] is not None for r in records)
+    args.per_sample, args.ranges = None, "20"
     # the calibration fit gives the refining network's unrefined answers a curve of their own
     args.rows, args.fit_calibration = "network:e8r1", str(tmp_path / "calibration.json")
     run(args)

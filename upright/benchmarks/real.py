@@ -18,13 +18,16 @@ one, else the angle head), ``--refiner`` the network of its refinement steps (``
 shipped refiner with the shipped weights). ``--fit-calibration PATH`` fits the confidence curves
 (:mod:`upright.methods.calibration`) on the samples of the ``network`` row with the default switches and of the
 default row, and writes them to PATH (``<stem>.calibration.json`` beside the ``--ckpt`` file is where a network
-finds them); the table of the curves is printed. Only the split named is loaded: use
+finds them); the table of the curves is printed. ``--per-sample PATH`` writes every row's answer for every
+sample (JSON lines), which ``upright benchmark compare`` pairs between two rows or two runs with bootstrap
+intervals over panoramas (:mod:`upright.benchmarks.compare`). Only the split named is loaded: use
 ``dev`` (never tune on a holdout split).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import re
 import time
 from collections import defaultdict
@@ -97,6 +100,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--fit-calibration", default=None, metavar="PATH", help="fit confidence curves, save here")
     parser.add_argument("--json", default=None, help="also save the numbers here")
+    parser.add_argument(
+        "--per-sample",
+        default=None,
+        metavar="PATH",
+        help="also write every row's answer for every sample here (JSON lines; upright benchmark compare reads them)",
+    )
 
 
 def _defaults() -> argparse.Namespace:
@@ -161,6 +170,7 @@ def _tilted_sets(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[s
                         "name": name,
                         "kind": kinds.get(name, "unknown"),
                         "range": k,
+                        "seed": seed,
                         "gt": (pitch, roll),
                         "image": tilted.permute(1, 2, 0).numpy().copy(),
                     }
@@ -241,7 +251,42 @@ def run(args: argparse.Namespace | None = None) -> dict:
     if args.fit_calibration:
         result["calibration"] = fit_and_save(per_sample, args.fit_calibration)
     save_json(args.json, result)
+    if getattr(args, "per_sample", None):
+        write_per_sample(args.per_sample, samples, {spec: v[:2] for spec, v in per_sample.items()})
     return result
+
+
+def per_sample_records(spec: str, samples: list[dict[str, Any]], estimates: list[Any], errors: np.ndarray) -> list:
+    """One JSON-ready record per sample of a row: what ``upright benchmark compare`` pairs and scores."""
+    records = []
+    for sample, estimate, error in zip(samples, estimates, errors, strict=True):
+        records.append(
+            {
+                "row": spec,
+                "name": sample["name"],
+                "kind": sample["kind"],
+                "range": sample["range"],
+                "seed": sample["seed"],
+                "gt_pitch": float(sample["gt"][0]),
+                "gt_roll": float(sample["gt"][1]),
+                "pitch": float(estimate.pitch) if estimate.answered else None,
+                "roll": float(estimate.roll) if estimate.answered else None,
+                "error_deg": float(error),
+                "source": estimate.source,
+                "confidence": float(estimate.confidence),
+            }
+        )
+    return records
+
+
+def write_per_sample(
+    path: str | Path, samples: list[dict[str, Any]], rows: dict[str, tuple[list[Any], np.ndarray]]
+) -> None:
+    """Write the per-sample records of every row (``{spec: (estimates, errors)}``) to ``path`` as JSON lines."""
+    lines = [json.dumps(r) for spec, (est, err) in rows.items() for r in per_sample_records(spec, samples, est, err)]
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text("\n".join(lines) + "\n")
+    print(f"saved {path} ({len(lines)} answers)")
 
 
 def fit_and_save(per_sample: dict[str, tuple[list[Any], np.ndarray, list[float | None]]], path: str) -> dict:

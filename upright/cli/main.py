@@ -18,6 +18,7 @@ BENCHMARKS = {
     "runtime": "upright.benchmarks.runtime",
     "real": "upright.benchmarks.real",
     "training": "upright.benchmarks.training",
+    "compare": "upright.benchmarks.compare",
 }
 # Sub-commands other than ``benchmark``: name → module with ``add_arguments(parser)`` and ``run(args)``.
 COMMANDS = {

@@ -1,0 +1,196 @@
+"""`upright benchmark compare`: two rows of per-sample answers on the same tilted samples, paired, with
+bootstrap confidence intervals over panoramas.
+
+A difference of one or two samples in 66 is what another training seed gives; this tells such noise from a
+change. Both sides must hold the same samples: ``upright benchmark real --per-sample FILE`` writes one JSON
+line per (row, sample) — row, panorama ``name``, ``kind`` (indoor/outdoor), tilt ``range`` and ``seed``, true
+and estimated pitch/roll, ``error_deg`` (180 for a declined sample, which counts as a miss), ``source``,
+``confidence`` — and two such files (two checkpoints, two recipes) or two rows of one file are compared::
+
+    upright benchmark real --ckpt A.ckpt --rows default --per-sample a.jsonl
+    upright benchmark real --ckpt B.ckpt --rows default --per-sample b.jsonl
+    upright benchmark compare a.jsonl b.jsonl                # row "default" of each (or each file's only row)
+    upright benchmark compare runs.jsonl:vp runs.jsonl:default
+
+For each tilt range and group (all / indoor / outdoor): acc@2 and acc@5 of each side over all samples, their
+difference B − A with a percentile-bootstrap interval (:func:`paired_difference`), and how many samples only
+one side got within 5° (B's wins / losses). The bootstrap resamples whole panoramas, not samples: the tilts of
+one panorama succeed or fail together, so resampling them one by one would give intervals too narrow.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections import defaultdict
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from upright.benchmarks.common import print_table, save_json
+
+__all__ = ["Difference", "add_arguments", "load_per_sample", "paired_difference", "run"]
+
+#: the fields of a per-sample line that identify its sample (the same on both sides of a comparison)
+SAMPLE_KEY = ("name", "range", "seed")
+
+
+@dataclass(frozen=True)
+class Difference:
+    """acc@threshold of two methods on the same samples and the difference ``b − a`` with its interval.
+
+    Attributes:
+        a, b: the fraction of samples within the threshold, each side.
+        delta: ``b − a``.
+        low, high: the percentile-bootstrap interval of ``delta`` at the level asked.
+        wins, losses: samples within the threshold for b only, for a only.
+        samples, clusters: paired samples and the panoramas (clusters) they come from.
+    """
+
+    a: float
+    b: float
+    delta: float
+    low: float
+    high: float
+    wins: int
+    losses: int
+    samples: int
+    clusters: int
+
+
+def paired_difference(
+    errors_a: np.ndarray,
+    errors_b: np.ndarray,
+    clusters: np.ndarray,
+    threshold: float,
+    *,
+    resamples: int = 2000,
+    level: float = 0.95,
+    seed: int = 0,
+) -> Difference:
+    """acc@threshold of ``errors_b`` minus that of ``errors_a`` (paired, ``N`` each) with a cluster bootstrap.
+
+    Each of ``resamples`` draws takes as many clusters (``clusters``: N labels, e.g. panorama names) as there
+    are, with replacement, with all the samples of each; the interval is the ``(1 ± level) / 2`` percentiles of
+    the drawn differences. ``seed`` fixes the draws.
+    """
+    errors_a, errors_b = np.asarray(errors_a, dtype=float), np.asarray(errors_b, dtype=float)
+    if errors_a.shape != errors_b.shape or errors_a.ndim != 1 or len(clusters) != errors_a.size:
+        raise ValueError(f"errors {errors_a.shape}, {errors_b.shape} and clusters ({len(clusters)}) must be N each")
+    if errors_a.size == 0:
+        raise ValueError("no samples to compare")
+    if not 0.0 < level < 1.0:
+        raise ValueError(f"level must lie in (0, 1), got {level}")
+    hit_a, hit_b = errors_a <= threshold, errors_b <= threshold
+    _, index = np.unique(np.asarray(clusters, dtype=str), return_inverse=True)
+    count = np.bincount(index).astype(float)
+    sum_a = np.bincount(index, weights=hit_a.astype(float))
+    sum_b = np.bincount(index, weights=hit_b.astype(float))
+    rng = np.random.default_rng(seed)
+    draws = rng.multinomial(count.size, np.full(count.size, 1.0 / count.size), size=resamples).astype(float)
+    deltas = (draws @ sum_b - draws @ sum_a) / (draws @ count)
+    low, high = np.quantile(deltas, [(1.0 - level) / 2.0, (1.0 + level) / 2.0])
+    a, b = float(hit_a.mean()), float(hit_b.mean())
+    return Difference(
+        a=a,
+        b=b,
+        delta=b - a,
+        low=float(low),
+        high=float(high),
+        wins=int((hit_b & ~hit_a).sum()),
+        losses=int((hit_a & ~hit_b).sum()),
+        samples=int(errors_a.size),
+        clusters=int(count.size),
+    )
+
+
+def load_per_sample(spec: str) -> tuple[str, dict[tuple, dict[str, Any]]]:
+    """The samples of one row of a per-sample file, keyed by (name, range, seed): ``FILE`` or ``FILE:ROW``.
+
+    Without ``:ROW`` the row is ``default`` when the file holds it, else the file's only row.
+    """
+    path, row = Path(spec), None
+    if not path.is_file() and ":" in spec:
+        head, _, row = spec.rpartition(":")
+        path = Path(head)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such per-sample file (write one with upright benchmark real --per-sample)")
+    by_row: dict[str, dict[tuple, dict[str, Any]]] = defaultdict(dict)
+    for number, line in enumerate(path.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            record = json.loads(line)
+            key = tuple(record[k] for k in SAMPLE_KEY)
+            float(record["error_deg"])
+            by_row[str(record["row"])][key] = record
+        except (json.JSONDecodeError, KeyError, TypeError, ValueError) as error:
+            raise ValueError(f"{path}:{number}: not a per-sample line ({error!r})") from None
+    if row is None:
+        if "default" in by_row:
+            row = "default"
+        elif len(by_row) == 1:
+            row = next(iter(by_row))
+        else:
+            raise ValueError(f"{path} holds rows {sorted(by_row)}: name one as {path}:ROW")
+    if row not in by_row:
+        raise ValueError(f"{path} has no row {row!r}; it holds {sorted(by_row)}")
+    return f"{path.name}:{row}", by_row[row]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("a", help="per-sample file (upright benchmark real --per-sample), optionally FILE:ROW")
+    parser.add_argument("b", help="the other side, compared as b − a")
+    parser.add_argument("--resamples", type=int, default=2000, help="bootstrap draws")
+    parser.add_argument("--level", type=float, default=0.95, help="level of the intervals")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap draws")
+    parser.add_argument("--json", default=None, help="also save the numbers here")
+
+
+def run(args: argparse.Namespace) -> dict[str, Any]:
+    """Print the paired table of ``args.a`` against ``args.b``; return ``{"<group>@±K": {"acc@2": …}}``."""
+    name_a, a = load_per_sample(args.a)
+    name_b, b = load_per_sample(args.b)
+    if set(a) != set(b):
+        only_a, only_b = sorted(set(a) - set(b)), sorted(set(b) - set(a))
+        raise ValueError(
+            f"{name_a} and {name_b} hold different samples ({len(only_a)} only in the first, e.g. {only_a[:2]}; "
+            f"{len(only_b)} only in the second, e.g. {only_b[:2]}): score both on the same --root, --split, "
+            "--ranges and --seeds"
+        )
+    keys = sorted(a, key=lambda k: (k[1], k[0], k[2]))
+    groups: dict[str, list[tuple]] = defaultdict(list)
+    for key in keys:
+        for group in ("all", a[key].get("kind", "unknown")):
+            groups[f"{group}@±{key[1]}"].append(key)
+    result: dict[str, Any] = {"a": name_a, "b": name_b, "level": args.level, "groups": {}}
+    table = []
+    for label in sorted(groups, key=lambda g: (float(g.split("±")[1]), g.split("@")[0] != "all", g)):
+        chosen = groups[label]
+        errors_a = np.asarray([a[k]["error_deg"] for k in chosen], dtype=float)
+        errors_b = np.asarray([b[k]["error_deg"] for k in chosen], dtype=float)
+        clusters = np.asarray([k[0] for k in chosen])
+        differences = {
+            f"acc@{t}": paired_difference(
+                errors_a, errors_b, clusters, t, resamples=args.resamples, level=args.level, seed=args.seed
+            )
+            for t in (2, 5)
+        }
+        result["groups"][label] = {key: asdict(d) for key, d in differences.items()}
+        group, tilts = label.split("@")
+        row = [tilts, group, len(chosen), differences["acc@2"].clusters]
+        for d in differences.values():
+            row += [f"{d.a:.3f}", f"{d.b:.3f}", f"{d.delta:+.3f} [{d.low:+.3f}, {d.high:+.3f}]"]
+        row.append(f"{differences['acc@5'].wins} / {differences['acc@5'].losses}")
+        table.append(row)
+    percent = f"{100 * args.level:g} %"
+    print_table(
+        ["tilts", "group", "samples", "panoramas", "A acc@2", "B acc@2", f"B − A acc@2 [{percent}]", "A acc@5",
+         "B acc@5", f"B − A acc@5 [{percent}]", "B wins / losses @5"],
+        table,
+        title=f"A = {name_a}, B = {name_b}: paired, bootstrap over panoramas",
+    )  # fmt: skip
+    save_json(args.json, result)
+    return result
