@@ -120,3 +120,21 @@ def test_compare_names_the_file_and_the_problem(tmp_path) -> None:
     (tmp_path / "bad.jsonl").write_text('{"row": "default", "name": "p1"}\n')
     with pytest.raises(ValueError, match=r"bad.jsonl:1: not a per-sample line"):
         load_per_sample(str(tmp_path / "bad.jsonl"))
+
+
+def test_compare_pools_runs_pair_by_pair(tmp_path) -> None:
+    # two seeds per side: the k-th file of A against the k-th of B; panoramas are drawn with both seeds' samples
+    names = [("p1", "indoor"), ("p2", "outdoor")]
+    for side, seed, good in (("a", 0, ()), ("a", 1, ("p1",)), ("b", 0, ("p2",)), ("b", 1, ("p1", "p2"))):
+        _write(
+            tmp_path / f"{side}{seed}.jsonl", [("default", n, k, 30, 0, 1.0 if n in good else 9.0) for n, k in names]
+        )
+    a = f"{tmp_path / 'a0.jsonl'},{tmp_path / 'a1.jsonl'}"
+    b = f"{tmp_path / 'b0.jsonl'},{tmp_path / 'b1.jsonl'}"
+    groups = run(_args(a, b))["groups"]
+    pooled = groups["all@±30"]["acc@2"]
+    assert (pooled["samples"], pooled["clusters"]) == (4, 2)
+    assert pooled["a"] == 0.25 and pooled["b"] == 0.75 and (pooled["wins"], pooled["losses"]) == (2, 0)
+    assert groups["outdoor@±30"]["acc@2"]["delta"] == 1.0
+    with pytest.raises(ValueError, match="pair by pair"):
+        run(_args(a, tmp_path / "b0.jsonl"))

@@ -11,6 +11,10 @@ and estimated pitch/roll, ``error_deg`` (180 for a declined sample, which counts
     upright benchmark real --ckpt B.ckpt --rows default --per-sample b.jsonl
     upright benchmark compare a.jsonl b.jsonl                # row "default" of each (or each file's only row)
     upright benchmark compare runs.jsonl:vp runs.jsonl:default
+    upright benchmark compare base_s100.jsonl,base_s101.jsonl lever_s100.jsonl,lever_s101.jsonl   # over seeds
+
+Comma-separated lists compare run by run (the k-th of A with the k-th of B, e.g. one training seed each) and
+pool the pairs; the bootstrap then draws panoramas with all their samples of every pair.
 
 For each tilt range and group (all / indoor / outdoor): acc@2 and acc@5 of each side over all samples, their
 difference B − A with a percentile-bootstrap interval (:func:`paired_difference`), and how many samples only
@@ -141,26 +145,47 @@ def load_per_sample(spec: str) -> tuple[str, dict[tuple, dict[str, Any]]]:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("a", help="per-sample file (upright benchmark real --per-sample), optionally FILE:ROW")
-    parser.add_argument("b", help="the other side, compared as b − a")
+    parser.add_argument(
+        "a", help="per-sample file (upright benchmark real --per-sample), optionally FILE:ROW; several: comma-separated"
+    )
+    parser.add_argument("b", help="the other side, compared as b − a (as many files as a, paired in order)")
     parser.add_argument("--resamples", type=int, default=2000, help="bootstrap draws")
     parser.add_argument("--level", type=float, default=0.95, help="level of the intervals")
     parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap draws")
     parser.add_argument("--json", default=None, help="also save the numbers here")
 
 
+def _specs(side: str) -> list[str]:
+    specs = [spec.strip() for spec in str(side).split(",") if spec.strip()]
+    if not specs:
+        raise ValueError("no per-sample file given")
+    return specs
+
+
 def run(args: argparse.Namespace) -> dict[str, Any]:
     """Print the paired table of ``args.a`` against ``args.b``; return ``{"<group>@±K": {"acc@2": …}}``."""
-    name_a, a = load_per_sample(args.a)
-    name_b, b = load_per_sample(args.b)
-    if set(a) != set(b):
-        only_a, only_b = sorted(set(a) - set(b)), sorted(set(b) - set(a))
-        raise ValueError(
-            f"{name_a} and {name_b} hold different samples ({len(only_a)} only in the first, e.g. {only_a[:2]}; "
-            f"{len(only_b)} only in the second, e.g. {only_b[:2]}): score both on the same --root, --split, "
-            "--ranges and --seeds"
-        )
-    keys = sorted(a, key=lambda k: (k[1], k[0], k[2]))
+    specs_a, specs_b = _specs(args.a), _specs(args.b)
+    if len(specs_a) != len(specs_b):
+        raise ValueError(f"{len(specs_a)} runs on side A and {len(specs_b)} on side B: compare them pair by pair")
+    a: dict[tuple, dict[str, Any]] = {}
+    b: dict[tuple, dict[str, Any]] = {}
+    names_a, names_b = [], []
+    for pair, (spec_a, spec_b) in enumerate(zip(specs_a, specs_b, strict=True)):
+        name_a, samples_a = load_per_sample(spec_a)
+        name_b, samples_b = load_per_sample(spec_b)
+        if set(samples_a) != set(samples_b):
+            only_a, only_b = sorted(set(samples_a) - set(samples_b)), sorted(set(samples_b) - set(samples_a))
+            raise ValueError(
+                f"{name_a} and {name_b} hold different samples ({len(only_a)} only in the first, e.g. "
+                f"{only_a[:2]}; {len(only_b)} only in the second, e.g. {only_b[:2]}): score both on the same "
+                "--root, --split, --ranges and --seeds"
+            )
+        a.update({(*key, pair): record for key, record in samples_a.items()})
+        b.update({(*key, pair): record for key, record in samples_b.items()})
+        names_a.append(name_a)
+        names_b.append(name_b)
+    name_a, name_b = ", ".join(names_a), ", ".join(names_b)
+    keys = sorted(a, key=lambda k: (k[1], k[3], k[0], k[2]))
     groups: dict[str, list[tuple]] = defaultdict(list)
     for key in keys:
         for group in ("all", a[key].get("kind", "unknown")):
