@@ -101,8 +101,10 @@ def test_compare_pairs_two_files_and_two_rows_of_one(tmp_path) -> None:
     assert json.loads((tmp_path / "out.json").read_text())["b"] == "b.jsonl:default"
     # two rows of one file; without :ROW a file of several rows and no "default" is ambiguous
     both = tmp_path / "both.jsonl"
-    _write(both, [("vp", n, k, 30, 0, 180.0) for n, k in samples] + [("net", n, k, 30, 0, 4.0) for n, k in samples])
-    assert run(_args(f"{both}:vp", f"{both}:net"))["groups"]["all@±30"]["acc@5"]["delta"] == 1.0
+    _write(
+        both, [("vp", n, k, 30, 0, 180.0) for n, k in samples] + [("hybrid:e8r0", n, k, 30, 0, 4.0) for n, k in samples]
+    )
+    assert run(_args(f"{both}:vp", f"{both}:hybrid:e8r0"))["groups"]["all@±30"]["acc@5"]["delta"] == 1.0
     with pytest.raises(ValueError, match="name one as"):
         load_per_sample(str(both))
     with pytest.raises(ValueError, match="no row 'hybrid'"):

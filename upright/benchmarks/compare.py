@@ -116,9 +116,11 @@ def load_per_sample(spec: str) -> tuple[str, dict[tuple, dict[str, Any]]]:
     Without ``:ROW`` the row is ``default`` when the file holds it, else the file's only row.
     """
     path, row = Path(spec), None
-    if not path.is_file() and ":" in spec:
-        head, _, row = spec.rpartition(":")
-        path = Path(head)
+    if not path.is_file():  # FILE:ROW, where the row may hold colons too (hybrid:e8r0)
+        for cut in [k for k, char in enumerate(spec) if char == ":"]:
+            if Path(spec[:cut]).is_file():
+                path, row = Path(spec[:cut]), spec[cut + 1 :]
+                break
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such per-sample file (write one with upright benchmark real --per-sample)")
     by_row: dict[str, dict[tuple, dict[str, Any]]] = defaultdict(dict)
