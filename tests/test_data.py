@@ -6,6 +6,7 @@ import functools
 import logging
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -147,6 +148,65 @@ def test_real_panorama_dev_split(shared_dir):
     dataset = FolderPanoramas(root, height=32, split_file=root / "SPLITS.md", split="dev")
     assert len(dataset) == 22
     assert dataset[0]["upright"].shape == (3, 32, 64)
+
+
+def test_cross_validation_folds_are_balanced_stable_and_order_free(tmp_path):
+    import hashlib
+    from pathlib import Path
+
+    from upright.data.io import cross_validation_files, cross_validation_folds
+
+    files = [Path(f"/data/{name}.jpg") for name in ("b", "a", "c", "e", "d", "g", "f")]
+    folds = cross_validation_folds(files, 3)
+    assert sorted(folds.count(k) for k in range(3)) == [2, 2, 3]
+    # the reference: ranked by the SHA-1 of the name, dealt out in turn
+    ranked = sorted(files, key=lambda f: hashlib.sha1(f.stem.encode()).hexdigest())
+    assert {f: k for f, k in zip(files, folds, strict=True)} == {f: i % 3 for i, f in enumerate(ranked)}
+    shuffled = files[::-1]
+    assert dict(zip(shuffled, cross_validation_folds(shuffled, 3), strict=True)) == dict(zip(files, folds, strict=True))
+    for k in range(3):
+        train, held_out = (cross_validation_files(files, 3, k, keep) for keep in ("train", "held_out"))
+        assert sorted(train + held_out) == sorted(files) and not set(train) & set(held_out)
+        assert train == [f for f in files if f in train]  # the given order is kept
+    with pytest.raises(ValueError, match="at least 2 folds"):
+        cross_validation_folds(files, 1)
+    with pytest.raises(ValueError, match="fold 3 is not one of the 3 folds"):
+        cross_validation_files(files, 3, 3)
+    with pytest.raises(ValueError, match="keep='test'"):
+        cross_validation_files(files, 3, 0, "test")
+
+
+def test_a_cross_validation_trains_on_every_fold_but_the_one_it_scores(tmp_path, monkeypatch):
+    from PIL import Image
+
+    from upright.benchmarks.real import _split_files
+
+    for k in range(7):
+        Image.fromarray(np.full((8, 16, 3), 10 * k, np.uint8)).save(tmp_path / f"pano_{k}.png")
+    held_out = set()
+    for fold in range(3):
+        train = {Path(f) for f in FolderPanoramas(tmp_path, height=8, cv_folds=3, cv_fold=fold).files}
+        scored = set(_split_files(tmp_path, f"fold:{fold}/3"))
+        assert not train & scored and len(train | scored) == 7
+        held_out |= scored
+    assert len(held_out) == 7  # every panorama is scored once
+    with pytest.raises(ValueError, match="fold 5 is not one of the 3"):
+        FolderPanoramas(tmp_path, height=8, cv_folds=3, cv_fold=5)
+    # the textures of the synthetic scenes come from the training folds only; a bad fold fails at once
+    from upright.data import SyntheticPanoramas, datasets
+
+    read = []
+    load = datasets.load_panorama
+    monkeypatch.setattr(
+        datasets, "load_panorama", lambda path, height=None: read.append(Path(path)) or load(path, height)
+    )
+    options = {"texture_roots": [tmp_path], "texture_probability": 1.0, "texture_cv_folds": 3}
+    scenes = SyntheticPanoramas(length=2, height=16, texture_cv_fold=0, **options)
+    assert scenes.source(0).endswith(":textures1:without-fold0of3")
+    scenes.texture_bank()
+    assert set(read) == set(_split_files(tmp_path, "all")) - set(_split_files(tmp_path, "fold:0/3"))
+    with pytest.raises(ValueError, match="fold 3 is not one of the 3"):
+        SyntheticPanoramas(length=2, texture_cv_fold=3, **options)
 
 
 # --- the authors' conventions ------------------------------------------------------------------------

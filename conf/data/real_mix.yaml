@@ -29,6 +29,10 @@ source:
   real_train: ${paths.root_dir}/../shared/data/real_panoramas_train
   real_train2: ${paths.root_dir}/../shared/data/real_panoramas_train2
   dev_root: ${paths.root_dir}/../shared/data/real_panoramas
+  # k-fold cross-validation over the two trainable sets: train without fold cv_fold of cv_folds (0 = off: every
+  # panorama), then score that fold: upright benchmark real --root <both sets> --split fold:<cv_fold>/<cv_folds>
+  cv_folds: 0
+  cv_fold: 0
 train:
   _target_: upright.data.MixedPanoramas
   _partial_: true
@@ -44,16 +48,22 @@ train:
       texture_roots: [ "${data.source.real_train}", "${data.source.real_train2}" ]
       clutter: 0.0          # extra objects per scene: ~3·clutter pictures + furniture, or street furniture + poles
       lighting: 0.0         # P(a scene casts shadows: the sun's outdoors; the lamps' and sunlight through a window indoors)
+      texture_cv_folds: ${data.source.cv_folds}   # the textures, too, only from the training folds
+      texture_cv_fold: ${data.source.cv_fold}
     real_train:
       _target_: upright.data.FolderPanoramas
       _partial_: true
       root: ${data.source.real_train}
       cache: true
+      cv_folds: ${data.source.cv_folds}
+      cv_fold: ${data.source.cv_fold}
     real_train2:
       _target_: upright.data.FolderPanoramas
       _partial_: true
       root: ${data.source.real_train2}
       cache: true
+      cv_folds: ${data.source.cv_folds}
+      cv_fold: ${data.source.cv_fold}
   repeats:              # per epoch: 4,000 synthetic + 183 × 20 real ≈ 48 % real samples
     synthetic: 1
     real_train: 20

@@ -1,17 +1,16 @@
 """`upright benchmark real`: every method and inference switch on real photos, over ALL samples.
 
-The ``--split`` (default ``dev``) of ``--root`` (its ``SPLITS.md``, or every image of the folder with ``--split
-all``; several folders comma-separated; indoor/outdoor from the ``in/out`` column of ``SOURCES.md``) is tilted
-``--seeds`` times per range ±K (K in ``--ranges``; tilt of image i, seed s: ``TiltSampler(K, K, seed=s)(i)``,
-uniform per angle), at ``--height``×2·``--height``, and each row of
-``--rows`` estimates the up vector of every tilted panorama exactly as ``upright predict`` would (the same
-:mod:`upright.methods`). Reported per row, range and group (all / indoor / outdoor): coverage, acc@2 and
-acc@5 of the geodesic up-vector error over ALL samples (a declined sample is a miss), the median error, and
-seconds per panorama; per row, a reliability table (:func:`reliability`: for each confidence bin, how often its
-answers were within 2° and 5°), which checks the confidence curves on data they were not fitted on. Rows
-(``name:options``): ``network`` (``e`` ensemble copies, ``r`` refinement steps,
-e.g. ``network:e8r1``), ``vp``, ``hybrid:e8r1``; ``default`` is the shipped default (``hybrid`` of
-``upright/conf/method/hybrid.yaml``).
+The ``--split`` (default ``dev``) of ``--root`` (its ``SPLITS.md``, every image of the folder with ``--split all``,
+or the held-out fold of a cross-validation with ``--split fold:K/N``; several folders comma-separated;
+indoor/outdoor from the ``in/out`` column of ``SOURCES.md``) is tilted ``--seeds`` times per range ±K (K in
+``--ranges``; tilt of image i, seed s: ``TiltSampler(K, K, seed=s)(i)``, uniform per angle), at
+``--height``×2·``--height``, and each row of ``--rows`` estimates the up vector of every tilted panorama exactly as
+``upright predict`` would (the same :mod:`upright.methods`). Reported per row, range and group (all / indoor /
+outdoor): coverage, acc@2 and acc@5 of the geodesic up-vector error over ALL samples (a declined sample is a miss),
+the median error, and seconds per panorama; per row, a reliability table (:func:`reliability`: for each confidence
+bin, how often its answers were within 2° and 5°), which checks the confidence curves on data they were not fitted
+on. Rows (``name:options``): ``network`` (``e`` ensemble copies, ``r`` refinement steps, e.g. ``network:e8r1``),
+``vp``, ``hybrid:e8r1``; ``default`` is the shipped default (``hybrid`` of ``upright/conf/method/hybrid.yaml``).
 
 ``--readout`` picks where a network row reads its up vector (``auto``: the up-field head when the network has
 one, else the angle head), ``--refiner`` the network of its refinement steps (``self``, or a file; default: the
@@ -41,7 +40,7 @@ from upright.benchmarks.classical import indoor_outdoor
 from upright.benchmarks.common import print_table, save_json
 from upright.data import TiltSampler, load_panorama
 from upright.data.datasets import read_split
-from upright.data.io import find_images
+from upright.data.io import cross_validation_files, find_images
 from upright.geometry import tilt, up_vector
 from upright.methods import Calibration, build_method, method_config
 from upright.methods.calibration import fit_curve
@@ -86,7 +85,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--root", default="../shared/data/real_panoramas", help="folder(s) of real upright panoramas, comma-separated"
     )
-    parser.add_argument("--split", default="dev", help="section of <root>/SPLITS.md to evaluate; all = every image")
+    parser.add_argument(
+        "--split",
+        default="dev",
+        help="section of <root>/SPLITS.md to evaluate; all = every image; fold:K/N = held-out fold K of N",
+    )
     parser.add_argument("--ranges", default="30,60", help="comma-separated tilt half-ranges, degrees")
     parser.add_argument("--seeds", type=int, default=3, help="tilts per panorama and range (seeds 0..N-1)")
     parser.add_argument("--height", type=int, default=512, help="ERP height the panoramas are loaded at")
@@ -136,9 +139,14 @@ def build_row(spec: str, ckpt: str | None, readout: str | None = None, refiner: 
 
 
 def _split_files(root: Path, split: str) -> list[Path]:
-    """The files of one split of ``root`` (its ``SPLITS.md``), or every image in it for ``split="all"``."""
+    """The files of one split of ``root`` (its ``SPLITS.md``), every image in it for ``split="all"``, or the
+    held-out fold K of N for ``split="fold:K/N"`` (what ``data.source.cv_folds=N data.source.cv_fold=K`` left
+    out of training)."""
     if split == "all":
         return find_images(root)
+    fold = re.fullmatch(r"fold:(\d+)/(\d+)", split)
+    if fold is not None:
+        return cross_validation_files(find_images(root), int(fold.group(2)), int(fold.group(1)), keep="held_out")
     files = []
     for name in read_split(root / "SPLITS.md", split):
         found = sorted(root.glob(f"{name}.*"))

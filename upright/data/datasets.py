@@ -18,7 +18,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from upright.data.io import PanoramaError, find_images, load_panorama, resize_panorama
+from upright.data.io import PanoramaError, cross_validation_files, find_images, load_panorama, resize_panorama
 from upright.data.official import load_official_lut, official_lut_angles
 from upright.data.tilts import TiltSampler
 from upright.geometry import upright_lut
@@ -97,6 +97,9 @@ class SyntheticPanoramas(PanoramaDataset):
             street furniture and poles outdoors, about 3·clutter of each; 0 renders the plain scenes.
         lighting: the chance that a scene casts shadows (:func:`upright.synthetic.render`): the sun's outdoors;
             indoors the ceiling lights' under the furniture, and often sunlight through a window.
+        texture_cv_folds, texture_cv_fold: cut the textures only from the training folds of each texture root
+            (as :class:`FolderPanoramas` ``cv_folds``, ``cv_fold``), so that a held-out fold is not seen as
+            texture either; 0 uses every panorama.
     """
 
     def __init__(
@@ -111,6 +114,8 @@ class SyntheticPanoramas(PanoramaDataset):
         texture_probability: float = 0.0,
         clutter: float = 0.0,
         lighting: float = 0.0,
+        texture_cv_folds: int = 0,
+        texture_cv_fold: int = 0,
     ) -> None:
         super().__init__(height, tilts)
         if length < 1:
@@ -127,6 +132,9 @@ class SyntheticPanoramas(PanoramaDataset):
         self.texture_roots = [Path(r).expanduser() for r in texture_roots] if texture_probability > 0 else []
         self.texture_probability, self.clutter = float(texture_probability), float(clutter)
         self.lighting = float(lighting)
+        self.texture_cv = (int(texture_cv_folds), int(texture_cv_fold)) if texture_cv_folds else None
+        if self.texture_cv:
+            cross_validation_files([], *self.texture_cv)  # check the fold now, not at the first render
         self._textures: TextureBank | None = None
         self._images: torch.Tensor | None = None
 
@@ -145,7 +153,10 @@ class SyntheticPanoramas(PanoramaDataset):
 
             images = []
             for root in self.texture_roots:
-                for path in find_images(root):
+                files = find_images(root)
+                if self.texture_cv:
+                    files = cross_validation_files(files, *self.texture_cv, keep="train")
+                for path in files:
                     try:
                         images.append(load_panorama(path, _TEXTURE_SOURCE_HEIGHT))
                     except PanoramaError as error:
@@ -177,6 +188,8 @@ class SyntheticPanoramas(PanoramaDataset):
 
     def source(self, index: int) -> str:
         textured = f":textures{self.texture_probability:g}" if self.texture_roots else ""
+        if textured and self.texture_cv:
+            textured += f":without-fold{self.texture_cv[1]}of{self.texture_cv[0]}"
         cluttered = f":clutter{self.clutter:g}" if self.clutter else ""
         lit = f":lighting{self.lighting:g}" if self.lighting else ""
         return f"synthetic:{self.seed}:{index}{textured}{cluttered}{lit}"
@@ -216,6 +229,9 @@ class FolderPanoramas(PanoramaDataset):
             tilts and the manifest name only usable files — use it for evaluation sets.
         cache: keep every decoded, resized image in memory after its first use (small sets, e.g. a few
             hundred panoramas, whose decoding would otherwise dominate a CPU training step).
+        cv_folds, cv_fold: k-fold cross-validation over this folder (:func:`upright.data.io.cross_validation_folds`):
+            with ``cv_folds`` ≥ 2, train without fold ``cv_fold``; 0 (the default) keeps every file. ``upright
+            benchmark real --split fold:K/N`` scores the held-out fold.
     """
 
     def __init__(
@@ -227,11 +243,15 @@ class FolderPanoramas(PanoramaDataset):
         split: str = "",
         validate: bool = False,
         cache: bool = False,
+        cv_folds: int = 0,
+        cv_fold: int = 0,
     ) -> None:
         super().__init__(height, tilts)
         self.cache: dict[int, np.ndarray] | None = {} if cache else None
         self.root = Path(root).expanduser()
         files = find_images(self.root)
+        if cv_folds:
+            files = cross_validation_files(files, int(cv_folds), int(cv_fold), keep="train")
         if split_file is not None:
             wanted = set(read_split(split_file, split))
             chosen = [f for f in files if f.stem in wanted or str(f.relative_to(self.root)) in wanted]

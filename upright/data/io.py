@@ -79,3 +79,36 @@ def find_images(root: str | Path) -> list[Path]:
     if not files:
         raise FileNotFoundError(f"{root}: no images ({', '.join(IMAGE_SUFFIXES)}) found")
     return files
+
+
+#: which part of a k-fold split a :func:`cross_validation_files` call keeps
+FOLD_KEEPS = ("train", "held_out")
+
+
+def cross_validation_folds(files: list[Path], folds: int) -> list[int]:
+    """The fold (0 … ``folds`` − 1) of each file for k-fold cross-validation over one folder.
+
+    The files are ranked by the SHA-1 of their name (stem) and dealt out in turn, so the folds differ in size by
+    at most one, do not depend on the order the files were listed in, and are the same on every machine; a
+    name keeps its fold when other files are added only if their ranks fall after it.
+    """
+    import hashlib
+
+    if folds < 2:
+        raise ValueError(f"cross-validation needs at least 2 folds, got {folds}")
+    rank = sorted(range(len(files)), key=lambda i: (hashlib.sha1(files[i].stem.encode()).hexdigest(), str(files[i])))
+    fold = [0] * len(files)
+    for position, i in enumerate(rank):
+        fold[i] = position % folds
+    return fold
+
+
+def cross_validation_files(files: list[Path], folds: int, fold: int, keep: str = "train") -> list[Path]:
+    """The files of fold ``fold`` of ``folds`` (``keep="held_out"``) or every other file (``keep="train"``),
+    in their given order (:func:`cross_validation_folds`)."""
+    if not 0 <= fold < folds:
+        raise ValueError(f"fold {fold} is not one of the {folds} folds (0 … {folds - 1})")
+    if keep not in FOLD_KEEPS:
+        raise ValueError(f"keep={keep!r}: choose one of {FOLD_KEEPS}")
+    assigned = cross_validation_folds(files, folds)
+    return [f for f, k in zip(files, assigned, strict=True) if (k == fold) == (keep == "held_out")]
