@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from upright.benchmarks.compare import load_per_sample, paired_difference, run
+from upright.benchmarks.compare import compare, load_per_sample, paired_difference, run
 
 
 def _reference_interval(errors_a, errors_b, clusters, threshold, resamples, level, seed):
@@ -116,9 +116,13 @@ def test_compare_names_the_file_and_the_problem(tmp_path) -> None:
     _write(a, [("default", "p1", "indoor", 30, 0, 1.0), ("default", "p2", "indoor", 30, 0, 1.0)])
     _write(b, [("default", "p1", "indoor", 30, 0, 1.0), ("default", "p2", "indoor", 60, 0, 1.0)])
     with pytest.raises(ValueError, match="hold different samples"):
-        run(_args(a, b))
+        compare(str(a), str(b))
+    assert run(_args(a, b)) == 2  # the command prints the problem instead
     with pytest.raises(FileNotFoundError, match="missing.jsonl"):
         load_per_sample(str(tmp_path / "missing.jsonl"))
+    _write(tmp_path / "twice.jsonl", [("default", "p1", "indoor", 30, 0, 1.0)] * 2)
+    with pytest.raises(ValueError, match=r"twice.jsonl:2: row 'default' holds sample \('p1', 30, 0\) twice"):
+        load_per_sample(str(tmp_path / "twice.jsonl"))
     (tmp_path / "bad.jsonl").write_text('{"row": "default", "name": "p1"}\n')
     with pytest.raises(ValueError, match=r"bad.jsonl:1: not a per-sample line"):
         load_per_sample(str(tmp_path / "bad.jsonl"))
@@ -139,4 +143,4 @@ def test_compare_pools_runs_pair_by_pair(tmp_path) -> None:
     assert pooled["a"] == 0.25 and pooled["b"] == 0.75 and (pooled["wins"], pooled["losses"]) == (2, 0)
     assert groups["outdoor@±30"]["acc@2"]["delta"] == 1.0
     with pytest.raises(ValueError, match="pair by pair"):
-        run(_args(a, tmp_path / "b0.jsonl"))
+        compare(a, str(tmp_path / "b0.jsonl"))

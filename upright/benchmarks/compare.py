@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from collections import defaultdict
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -35,7 +36,7 @@ import numpy as np
 
 from upright.benchmarks.common import print_table, save_json
 
-__all__ = ["Difference", "add_arguments", "load_per_sample", "paired_difference", "run"]
+__all__ = ["Difference", "add_arguments", "compare", "load_per_sample", "paired_difference", "run"]
 
 #: the fields of a per-sample line that identify its sample (the same on both sides of a comparison)
 SAMPLE_KEY = ("name", "range", "seed")
@@ -131,9 +132,12 @@ def load_per_sample(spec: str) -> tuple[str, dict[tuple, dict[str, Any]]]:
             record = json.loads(line)
             key = tuple(record[k] for k in SAMPLE_KEY)
             float(record["error_deg"])
-            by_row[str(record["row"])][key] = record
+            row_name = str(record["row"])
         except (json.JSONDecodeError, KeyError, TypeError, ValueError) as error:
             raise ValueError(f"{path}:{number}: not a per-sample line ({error!r})") from None
+        if key in by_row[row_name]:
+            raise ValueError(f"{path}:{number}: row {row_name!r} holds sample {key} twice (two runs in one file?)")
+        by_row[row_name][key] = record
     if row is None:
         if "default" in by_row:
             row = "default"
@@ -164,9 +168,22 @@ def _specs(side: str) -> list[str]:
     return specs
 
 
-def run(args: argparse.Namespace) -> dict[str, Any]:
-    """Print the paired table of ``args.a`` against ``args.b``; return ``{"<group>@±K": {"acc@2": …}}``."""
-    specs_a, specs_b = _specs(args.a), _specs(args.b)
+def run(args: argparse.Namespace) -> dict[str, Any] | int:
+    """``upright benchmark compare``: :func:`compare` ``args.a`` with ``args.b``, print the table, save ``--json``;
+    a bad file or unpaired samples print the problem and return 2."""
+    try:
+        result = compare(args.a, args.b, resamples=args.resamples, level=args.level, seed=args.seed)
+    except (FileNotFoundError, ValueError) as error:
+        print(f"upright benchmark compare: {error}", file=sys.stderr)
+        return 2
+    save_json(args.json, result)
+    return result
+
+
+def compare(a_side: str, b_side: str, *, resamples: int = 2000, level: float = 0.95, seed: int = 0) -> dict[str, Any]:
+    """The paired table of ``a_side`` against ``b_side`` (``FILE[:ROW]``, comma-separated for several runs),
+    printed; returns ``{"a", "b", "level", "groups": {"<group>@±K": {"acc@2": Difference fields, "acc@5": …}}}``."""
+    specs_a, specs_b = _specs(a_side), _specs(b_side)
     if len(specs_a) != len(specs_b):
         raise ValueError(f"{len(specs_a)} runs on side A and {len(specs_b)} on side B: compare them pair by pair")
     a: dict[tuple, dict[str, Any]] = {}
@@ -192,7 +209,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     for key in keys:
         for group in ("all", a[key].get("kind", "unknown")):
             groups[f"{group}@±{key[1]}"].append(key)
-    result: dict[str, Any] = {"a": name_a, "b": name_b, "level": args.level, "groups": {}}
+    result: dict[str, Any] = {"a": name_a, "b": name_b, "level": level, "groups": {}}
     table = []
     for label in sorted(groups, key=lambda g: (float(g.split("±")[1]), g.split("@")[0] != "all", g)):
         chosen = groups[label]
@@ -200,9 +217,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         errors_b = np.asarray([b[k]["error_deg"] for k in chosen], dtype=float)
         clusters = np.asarray([k[0] for k in chosen])
         differences = {
-            f"acc@{t}": paired_difference(
-                errors_a, errors_b, clusters, t, resamples=args.resamples, level=args.level, seed=args.seed
-            )
+            f"acc@{t}": paired_difference(errors_a, errors_b, clusters, t, resamples=resamples, level=level, seed=seed)
             for t in (2, 5)
         }
         result["groups"][label] = {key: asdict(d) for key, d in differences.items()}
@@ -212,12 +227,11 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             row += [f"{d.a:.3f}", f"{d.b:.3f}", f"{d.delta:+.3f} [{d.low:+.3f}, {d.high:+.3f}]"]
         row.append(f"{differences['acc@5'].wins} / {differences['acc@5'].losses}")
         table.append(row)
-    percent = f"{100 * args.level:g} %"
+    percent = f"{100 * level:g} %"
     print_table(
         ["tilts", "group", "samples", "panoramas", "A acc@2", "B acc@2", f"B − A acc@2 [{percent}]", "A acc@5",
          "B acc@5", f"B − A acc@5 [{percent}]", "B wins / losses @5"],
         table,
         title=f"A = {name_a}, B = {name_b}: paired, bootstrap over panoramas",
     )  # fmt: skip
-    save_json(args.json, result)
     return result
