@@ -98,6 +98,7 @@ def test_compare_pairs_two_files_and_two_rows_of_one(tmp_path) -> None:
     assert result["groups"]["outdoor@±30"]["acc@2"]["wins"] == 2
     assert result["groups"]["indoor@±30"]["acc@2"]["delta"] == 0.0
     assert result["groups"]["all@±30"]["acc@5"]["delta"] == 0.0
+    assert result["groups"]["outdoor@±30"]["median_deg"] == {"a": 3.0, "b": 2.0}  # p2 at 1°, p3 at 3°
     assert json.loads((tmp_path / "out.json").read_text())["b"] == "b.jsonl:default"
     # two rows of one file; without :ROW a file of several rows and no "default" is ambiguous
     both = tmp_path / "both.jsonl"

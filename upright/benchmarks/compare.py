@@ -17,9 +17,10 @@ Comma-separated lists compare run by run (the k-th of A with the k-th of B, e.g.
 pool the pairs; the bootstrap then draws panoramas with all their samples of every pair.
 
 For each tilt range and group (all / indoor / outdoor): acc@2 and acc@5 of each side over all samples, their
-difference B − A with a percentile-bootstrap interval (:func:`paired_difference`), and how many samples only
-one side got within 5° (B's wins / losses). The bootstrap resamples whole panoramas, not samples: the tilts of
-one panorama succeed or fail together, so resampling them one by one would give intervals too narrow.
+difference B − A with a percentile-bootstrap interval (:func:`paired_difference`), how many samples only one side
+got within 5° (B's wins / losses), and each side's median error. The bootstrap resamples whole panoramas, not
+samples: the tilts of one panorama succeed or fail together, so resampling them one by one would give intervals
+too narrow.
 """
 
 from __future__ import annotations
@@ -221,16 +222,19 @@ def compare(a_side: str, b_side: str, *, resamples: int = 2000, level: float = 0
             for t in (2, 5)
         }
         result["groups"][label] = {key: asdict(d) for key, d in differences.items()}
+        medians = (float(np.median(errors_a)), float(np.median(errors_b)))
+        result["groups"][label]["median_deg"] = {"a": medians[0], "b": medians[1]}
         group, tilts = label.split("@")
         row = [tilts, group, len(chosen), differences["acc@2"].clusters]
         for d in differences.values():
             row += [f"{d.a:.3f}", f"{d.b:.3f}", f"{d.delta:+.3f} [{d.low:+.3f}, {d.high:+.3f}]"]
         row.append(f"{differences['acc@5'].wins} / {differences['acc@5'].losses}")
+        row.append(f"{medians[0]:.2f}° / {medians[1]:.2f}°")
         table.append(row)
     percent = f"{100 * level:g} %"
     print_table(
         ["tilts", "group", "samples", "panoramas", "A acc@2", "B acc@2", f"B − A acc@2 [{percent}]", "A acc@5",
-         "B acc@5", f"B − A acc@5 [{percent}]", "B wins / losses @5"],
+         "B acc@5", f"B − A acc@5 [{percent}]", "B wins / losses @5", "median A / B"],
         table,
         title=f"A = {name_a}, B = {name_b}: paired, bootstrap over panoramas",
     )  # fmt: skip
