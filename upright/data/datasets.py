@@ -18,7 +18,14 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from upright.data.io import PanoramaError, cross_validation_files, find_images, load_panorama, resize_panorama
+from upright.data.io import (
+    PanoramaError,
+    check_fold,
+    cross_validation_files,
+    find_images,
+    load_panorama,
+    resize_panorama,
+)
 from upright.data.official import load_official_lut, official_lut_angles
 from upright.data.tilts import TiltSampler
 from upright.geometry import upright_lut
@@ -134,7 +141,7 @@ class SyntheticPanoramas(PanoramaDataset):
         self.lighting = float(lighting)
         self.texture_cv = (int(texture_cv_folds), int(texture_cv_fold)) if texture_cv_folds else None
         if self.texture_cv:
-            cross_validation_files([], *self.texture_cv)  # check the fold now, not at the first render
+            check_fold(*self.texture_cv)  # now, not at the first render
         self._textures: TextureBank | None = None
         self._images: torch.Tensor | None = None
 

@@ -85,6 +85,14 @@ def find_images(root: str | Path) -> list[Path]:
 FOLD_KEEPS = ("train", "held_out")
 
 
+def check_fold(folds: int, fold: int) -> None:
+    """Refuse a fold that is not one of ``folds`` (≥ 2) folds."""
+    if folds < 2:
+        raise ValueError(f"cross-validation needs at least 2 folds, got {folds}")
+    if not 0 <= fold < folds:
+        raise ValueError(f"fold {fold} is not one of the {folds} folds (0 … {folds - 1})")
+
+
 def cross_validation_folds(files: list[Path], folds: int) -> list[int]:
     """The fold (0 … ``folds`` − 1) of each file for k-fold cross-validation over one folder.
 
@@ -106,8 +114,7 @@ def cross_validation_folds(files: list[Path], folds: int) -> list[int]:
 def cross_validation_files(files: list[Path], folds: int, fold: int, keep: str = "train") -> list[Path]:
     """The files of fold ``fold`` of ``folds`` (``keep="held_out"``) or every other file (``keep="train"``),
     in their given order (:func:`cross_validation_folds`)."""
-    if not 0 <= fold < folds:
-        raise ValueError(f"fold {fold} is not one of the {folds} folds (0 … {folds - 1})")
+    check_fold(folds, fold)
     if keep not in FOLD_KEEPS:
         raise ValueError(f"keep={keep!r}: choose one of {FOLD_KEEPS}")
     assigned = cross_validation_folds(files, folds)
