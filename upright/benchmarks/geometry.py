@@ -2,7 +2,9 @@
 
 Throughput at 256×512, batch 8, on this machine's CPU threads: tilting (vs pyequilib ``equi2equi``), the
 cubemap (vs ``py360convert.e2c``), the whole batch transform, and the decode + resize + transform pipeline
-over JPEG files through a DataLoader.
+over JPEG files through a DataLoader. With ``--device cuda`` our three rows run on the GPU (synchronised
+before each clock reading), where the training transform runs (``on_after_batch_transfer``); the references and
+the pipeline, which decodes on the CPU, stay on the CPU.
 """
 
 from __future__ import annotations
@@ -10,12 +12,14 @@ from __future__ import annotations
 import argparse
 import math
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 import cv2
 import numpy as np
 import torch
 
+from upright.api import resolve_device
 from upright.benchmarks.common import print_table, save_json, time_call
 from upright.data import BatchTransform, FolderPanoramas
 from upright.geometry import erp_to_cube, tilt
@@ -27,6 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--repeats", type=int, default=10)
     parser.add_argument("--pipeline-files", type=int, default=48, help="JPEGs (2·height × 4·height) to decode")
     parser.add_argument("--workers", type=int, default=2, help="DataLoader workers for the pipeline row")
+    parser.add_argument("--device", default="cpu", help="where our geometry runs: cpu (default), cuda, cuda:1, auto")
     parser.add_argument("--json", default=None, help="also save the numbers here")
 
 
@@ -57,21 +62,33 @@ def _pipeline_rate(files: int, height: int, batch: int, workers: int) -> float:
 
 
 def run(args: argparse.Namespace | None = None) -> dict:
-    args = args or argparse.Namespace(height=256, batch=8, repeats=10, pipeline_files=48, workers=2, json=None)
+    defaults = {"height": 256, "batch": 8, "repeats": 10, "pipeline_files": 48, "workers": 2, "device": "cpu"}
+    args = args or argparse.Namespace(**defaults, json=None)
     h, b = args.height, args.batch
+    device = resolve_device(getattr(args, "device", "cpu"))
     images = _test_batch(b, h)
     pitch = torch.linspace(-80, 80, b)
     roll = torch.linspace(60, -60, b)
     face = h // 2
     results: dict[str, float] = {}
 
-    results["tilt"] = b / time_call(lambda: tilt(images, pitch, roll), repeats=args.repeats, min_seconds=1.0)
-    results["erp_to_cube"] = b / time_call(lambda: erp_to_cube(images, face), repeats=args.repeats, min_seconds=1.0)
-    batch = {"upright": (images * 255).to(torch.uint8), "angles": torch.stack([pitch, roll], 1)}
+    def rate(fn: Callable[[], object]) -> float:
+        """Images per second of ``fn`` on ``device`` (a GPU's queued work is waited for)."""
+
+        def timed() -> None:
+            fn()
+            if device.type == "cuda":
+                torch.cuda.synchronize(device)
+
+        return b / time_call(timed, repeats=args.repeats, min_seconds=1.0)
+
+    on_device = images.to(device)
+    pitch_on, roll_on = pitch.to(device), roll.to(device)
+    results["tilt"] = rate(lambda: tilt(on_device, pitch_on, roll_on))
+    results["erp_to_cube"] = rate(lambda: erp_to_cube(on_device, face))
+    batch = {"upright": (on_device * 255).to(torch.uint8), "angles": torch.stack([pitch_on, roll_on], 1)}
     transform = BatchTransform()
-    results["batch_transform"] = b / time_call(
-        lambda: transform(batch, train=True), repeats=args.repeats, min_seconds=1.0
-    )
+    results["batch_transform"] = rate(lambda: transform(batch, train=True))
 
     rows = []
     try:
@@ -95,8 +112,8 @@ def run(args: argparse.Namespace | None = None) -> dict:
         print("py360convert not installed: pip install py360convert (dev extra) for the comparison")
     results["pipeline"] = _pipeline_rate(args.pipeline_files, h, min(b, 6), args.workers)
 
-    def ratio(ours: str, theirs: str) -> str:
-        return f"{results[ours] / results[theirs]:.1f}×" if theirs in results else "–"
+    def ratio(ours: str, theirs: str) -> str:  # like for like only: both on the CPU
+        return f"{results[ours] / results[theirs]:.1f}×" if theirs in results and device.type == "cpu" else "–"
 
     rows.append(["tilt (upright.geometry.tilt)", results["tilt"], ratio("tilt", "equilib_torch"), "≥ 5× equilib"])
     for key, label in [("equilib_torch", "pyequilib equi2equi (torch)"), ("equilib_numpy", "pyequilib (numpy)")]:
@@ -108,7 +125,9 @@ def run(args: argparse.Namespace | None = None) -> dict:
     rows.append(["batch transform (tilt+cube+LUT+aug)", results["batch_transform"], "", "≥ 300/s"])
     rows.append([f"decode+resize+transform ({args.workers} workers)", results["pipeline"], "", "> GPU need"])
     threads = torch.get_num_threads()
-    title = f"Geometry throughput, images/s, {h}×{2 * h}, batch {b}, CPU, {threads} threads"
+    where = f"CPU, {threads} threads" if device.type == "cpu" else f"ours on {device} (references and pipeline: CPU)"
+    title = f"Geometry throughput, images/s, {h}×{2 * h}, batch {b}, {where}"
     print_table(["operation", "images/s", "ratio", "target"], rows, title=title)
-    save_json(args.json, {"height": h, "batch": b, "threads": threads, "images_per_second": results})
+    record = {"height": h, "batch": b, "threads": threads, "device": str(device), "images_per_second": results}
+    save_json(args.json, record)
     return results
