@@ -293,3 +293,20 @@ def test_up_from_field_outvotes_a_corrupted_region() -> None:
     robust = up_from_field(field)
     error = lambda v: math.degrees(math.acos(float((v * u).sum().clamp(-1, 1))))  # noqa: E731
     assert error(robust) < 0.1 < error(plain)
+
+
+def test_geometry_benchmark_runs_on_the_device_it_names(tmp_path) -> None:
+    import argparse
+    import json
+
+    from upright.benchmarks import geometry as bench
+
+    parser = argparse.ArgumentParser()
+    bench.add_arguments(parser)
+    argv = ["--height", "32", "--batch", "2", "--repeats", "1", "--pipeline-files", "2", "--workers", "0"]
+    args = parser.parse_args([*argv, "--device", "cpu", "--json", str(tmp_path / "geometry.json")])
+    result = bench.run(args)
+    saved = json.loads((tmp_path / "geometry.json").read_text())
+    assert saved["device"] == "cpu" and saved["height"] == 32
+    for key in ("tilt", "erp_to_cube", "batch_transform", "pipeline"):
+        assert result[key] > 0 and saved["images_per_second"][key] == result[key]
