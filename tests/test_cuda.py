@@ -35,7 +35,7 @@ def test_geometry_on_cuda_matches_cpu():
         "tilt": (tilted, tilt(images.to(CUDA), pitch.to(CUDA), roll.to(CUDA))),
         "upright_lut": (upright_lut(pitch, roll, 64, 128), upright_lut(pitch.to(CUDA), roll.to(CUDA), 64, 128)),
         "correct": (correct(tilted, pitch, roll), correct(tilted.to(CUDA), pitch.to(CUDA), roll.to(CUDA))),
-        "erp_to_cube": (erp_to_cube(images, 32), erp_to_cube(images.to(CUDA), 32)),
+        "erp_to_cube": (cube, erp_to_cube(images.to(CUDA), 32)),
         "cube_to_erp": (cube_to_erp(cube, 64, 128), cube_to_erp(cube.to(CUDA), 64, 128)),
     }
     for name, (on_cpu, on_cuda) in cases.items():
@@ -77,10 +77,10 @@ def test_a_training_run_on_the_gpu(precision, tmp_path):
         accelerator = "gpu" if CUDA.type == "cuda" else CUDA.type
         overrides = ["debug=fdr", "hydra.mode=RUN", f"trainer.accelerator={accelerator}"]
         overrides.append(f"trainer.precision={precision}")
-        cfg = into(compose_cfg(overrides=[*overrides, *extra]), tmp_path / "_".join(extra or ["default"]))
-        metrics = run(cfg)
+        run_dir = tmp_path / "_".join(extra or ["default"])
+        metrics = run(into(compose_cfg(overrides=[*overrides, *extra]), run_dir))
         assert metrics and all(np.isfinite(v) for v in metrics.values()), metrics
-        assert json.loads((tmp_path / "_".join(extra or ["default"]) / "metrics.json").read_text())
+        assert json.loads((run_dir / "metrics.json").read_text())
 
 
 def test_bf16_autocast_trains_like_fp32():

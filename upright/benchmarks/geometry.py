@@ -65,7 +65,7 @@ def run(args: argparse.Namespace | None = None) -> dict:
     defaults = {"height": 256, "batch": 8, "repeats": 10, "pipeline_files": 48, "workers": 2, "device": "cpu"}
     args = args or argparse.Namespace(**defaults, json=None)
     h, b = args.height, args.batch
-    device = resolve_device(getattr(args, "device", "cpu"))
+    device = resolve_device(args.device)
     images = _test_batch(b, h)
     pitch = torch.linspace(-80, 80, b)
     roll = torch.linspace(60, -60, b)
