@@ -502,3 +502,27 @@ def test_upright_splice_moves_whole_meridian_spans_or_polar_caps_in_place():
     torch.testing.assert_close(
         spliced["erp"], tilt(spliced["upright"], spliced["angles"][:, 0], spliced["angles"][:, 1])
     )
+
+
+def test_a_pattern_names_every_trainable_folder_and_each_keeps_its_folds(tmp_path):
+    from PIL import Image
+
+    from upright.benchmarks.real import _split_files
+    from upright.data.io import expand_roots
+
+    for folder, count in (("sets_train", 4), ("sets_train2", 5), ("other", 2)):
+        (tmp_path / folder).mkdir()
+        for k in range(count):
+            Image.fromarray(np.full((8, 16, 3), 20 * k, np.uint8)).save(tmp_path / folder / f"{folder}_{k}.png")
+    pattern = str(tmp_path / "sets_train*")
+    assert expand_roots(pattern) == [tmp_path / "sets_train", tmp_path / "sets_train2"]
+    assert expand_roots(f"{tmp_path / 'other'}, {pattern}")[0] == tmp_path / "other"
+    with pytest.raises(FileNotFoundError, match="no folder matches"):
+        expand_roots(str(tmp_path / "nothing*"))
+    assert len(FolderPanoramas(pattern, height=8).files) == 9
+    for fold in range(3):
+        train = set(FolderPanoramas(pattern, height=8, cv_folds=3, cv_fold=fold).files)
+        scored = {f for root in expand_roots(pattern) for f in _split_files(root, f"fold:{fold}/3")}
+        assert not train & scored and len(train | scored) == 9  # the benchmark scores what training left out
+    with pytest.raises(ValueError, match="one folder"):
+        FolderPanoramas(pattern, height=8, split_file=tmp_path / "SPLITS.md", split="dev")

@@ -390,7 +390,7 @@ def test_benchmark_real_scores_every_image_of_several_folders(tmp_path) -> None:
     # SOURCES.md table of each, one tilt per image and range; the line method finds clean rooms within 2°.
     from PIL import Image
 
-    from upright.benchmarks.real import _defaults, run
+    from upright.benchmarks.real import default_arguments, run
 
     for folder, indices in (("a", (0, 1)), ("b", (2,))):
         (tmp_path / folder).mkdir()
@@ -399,7 +399,7 @@ def test_benchmark_real_scores_every_image_of_several_folders(tmp_path) -> None:
             Image.fromarray(render(k, height=128, kind="indoor")).save(tmp_path / folder / f"room_{k}.png")
             rows.append(f"| room_{k}.png | indoor |")
         (tmp_path / folder / "SOURCES.md").write_text("| file | in/out |\n|---|---|\n" + "\n".join(rows) + "\n")
-    args = _defaults()
+    args = default_arguments()
     args.root, args.split, args.rows = f"{tmp_path / 'a'},{tmp_path / 'b'}", "all", "vp"
     args.ranges, args.seeds, args.height = "20", 1, 128
     result = run(args)
@@ -484,3 +484,22 @@ def test_readout_lut_reads_the_lut_of_a_network_with_both_heads() -> None:
     assert _angle(lut.up, truth) < 1.0
     (angle,) = NetworkMethod(network=LutSpotNet(64)).estimate([image])  # auto: the angle head
     assert _angle(angle.up, np.array([0.0, 0.0, 1.0])) < 1e-6
+
+
+def test_a_line_answer_far_from_the_prior_is_never_reported_as_sure() -> None:
+    # The lines are right and the prior 13° off (σ 5°): the answer is taken, but a line answer beyond 2σ of its
+    # prior is what a wrong axis looks like too, so its confidence is capped; near the prior it is not.
+    from upright.methods.calibration import Calibration, Curve
+
+    gt = (15.0, -10.0)
+    image = (_tilted(0, "indoor", *gt).permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    truth = up_vector(*gt).double().numpy()
+    sure = Calibration({"manhattan": Curve([0.0, 1.0], [0.9, 0.9], [1.0, 1.0])})
+    far = FixedPrior(_offset(truth, 13.0, seed=2), confidence=0.9, sigma=5.0)
+    (capped,) = HybridMethod(far, calibration=sure).estimate([image])
+    assert capped.source == "manhattan" and _angle(capped.up, truth) < 1.0 and capped.confidence == 0.5
+    (uncapped,) = HybridMethod(far, calibration=sure, far_confidence=None).estimate([image])
+    assert uncapped.confidence == pytest.approx(0.9)
+    near = FixedPrior(_offset(truth, 3.0, seed=2), confidence=0.9, sigma=5.0)
+    (kept,) = HybridMethod(near, calibration=sure).estimate([image])
+    assert kept.source == "manhattan" and kept.confidence == pytest.approx(0.9)

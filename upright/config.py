@@ -112,6 +112,7 @@ class NetworkSchema:
     cube_imagenet_norm: bool | None = None
     ls_init: float | None = None
     pretrained_path: str | None = None
+    backbone: str | None = None
     convnext_depths: list[int] | None = None
     convnext_dims: list[int] | None = None
     vit_dim: int | None = None

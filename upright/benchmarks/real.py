@@ -40,7 +40,7 @@ from upright.benchmarks.classical import indoor_outdoor
 from upright.benchmarks.common import print_table, save_json
 from upright.data import TiltSampler, load_panorama
 from upright.data.datasets import read_split
-from upright.data.io import cross_validation_files, find_images
+from upright.data.io import cross_validation_files, expand_roots, find_images
 from upright.geometry import tilt, up_vector
 from upright.methods import Calibration, build_method, method_config
 from upright.methods.calibration import fit_curve
@@ -111,7 +111,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _defaults() -> argparse.Namespace:
+def default_arguments() -> argparse.Namespace:
+    """The arguments of `upright benchmark real` with every default (to set some and call :func:`run`)."""
     parser = argparse.ArgumentParser()
     add_arguments(parser)
     return parser.parse_args([])
@@ -158,8 +159,7 @@ def _split_files(root: Path, split: str) -> list[Path]:
 
 def _tilted_sets(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str]]:
     files, kinds = [], {}
-    for part in [r.strip() for r in str(args.root).split(",") if r.strip()]:
-        root = Path(part).expanduser()
+    for root in expand_roots(args.root):
         files += _split_files(root, args.split)
         kinds.update(indoor_outdoor(root / "SOURCES.md") if (root / "SOURCES.md").is_file() else {})
     names = [f.stem for f in files]
@@ -207,7 +207,7 @@ def _initial_errors(estimates: list[Any], samples: list[dict[str, Any]]) -> list
 
 def run(args: argparse.Namespace | None = None) -> dict:
     """Score every row; print the tables; return ``{row: {"<group>@±K": metrics}}`` (and the calibration)."""
-    args = args or _defaults()
+    args = args or default_arguments()
     samples, names = _tilted_sets(args)
     print(f"{len(names)} panoramas of {args.root} split {args.split}, {len(samples)} tilted samples", flush=True)
     result: dict[str, Any] = {"rows": {}, "samples": len(samples)}
@@ -257,17 +257,30 @@ def run(args: argparse.Namespace | None = None) -> dict:
         title="Reliability: how often each confidence bin was right (all ranges; acc@5 ≈ confidence if calibrated)",
     )
     if args.fit_calibration:
-        result["calibration"] = fit_and_save(per_sample, args.fit_calibration)
+        described = (
+            f"fitted by `upright benchmark real --fit-calibration` on {len(samples)} seeded tilts of {args.root}"
+        )
+        result["calibration"] = fit_and_save(per_sample, args.fit_calibration, samples, f"{described} ({args.split})")
     save_json(args.json, result)
     if getattr(args, "per_sample", None):
-        write_per_sample(args.per_sample, samples, {spec: v[:2] for spec, v in per_sample.items()})
+        write_per_sample(args.per_sample, samples, per_sample)
     return result
 
 
-def per_sample_records(spec: str, samples: list[dict[str, Any]], estimates: list[Any], errors: np.ndarray) -> list:
-    """One JSON-ready record per sample of a row: what ``upright benchmark compare`` pairs and scores."""
+def per_sample_records(
+    spec: str,
+    samples: list[dict[str, Any]],
+    estimates: list[Any],
+    errors: np.ndarray,
+    initial_errors: list[float | None] | None = None,
+) -> list:
+    """One JSON-ready record per sample of a row: what ``upright benchmark compare`` pairs and scores, with the
+    raw ``score`` behind the confidence (and a refining network's ``initial_score`` / ``initial_error_deg``), from
+    which ``upright benchmark calibrate`` fits confidence curves over several runs (e.g. out-of-fold answers)."""
     records = []
-    for sample, estimate, error in zip(samples, estimates, errors, strict=True):
+    initial_errors = initial_errors or [None] * len(samples)
+    for sample, estimate, error, initial_error in zip(samples, estimates, errors, initial_errors, strict=True):
+        score, initial_score = estimate.extra.get("score"), estimate.extra.get("initial_score")
         records.append(
             {
                 "row": spec,
@@ -282,45 +295,49 @@ def per_sample_records(spec: str, samples: list[dict[str, Any]], estimates: list
                 "error_deg": float(error),
                 "source": estimate.source,
                 "confidence": float(estimate.confidence),
+                "score": None if score is None else float(score),
+                "initial_score": None if initial_score is None else float(initial_score),
+                "initial_error_deg": None if initial_error is None else float(initial_error),
             }
         )
     return records
 
 
-def write_per_sample(
-    path: str | Path, samples: list[dict[str, Any]], rows: dict[str, tuple[list[Any], np.ndarray]]
-) -> None:
-    """Write the per-sample records of every row (``{spec: (estimates, errors)}``) to ``path`` as JSON lines."""
-    lines = [json.dumps(r) for spec, (est, err) in rows.items() for r in per_sample_records(spec, samples, est, err)]
+def write_per_sample(path: str | Path, samples: list[dict[str, Any]], rows: dict[str, tuple]) -> None:
+    """Write the per-sample records of every row (``{spec: (estimates, errors[, initial errors])}``) to ``path``
+    as JSON lines."""
+    lines = [json.dumps(r) for spec, row in rows.items() for r in per_sample_records(spec, samples, *row)]
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     Path(path).write_text("\n".join(lines) + "\n")
     print(f"saved {path} ({len(lines)} answers)")
 
 
-def fit_and_save(per_sample: dict[str, tuple[list[Any], np.ndarray, list[float | None]]], path: str) -> dict:
-    """Fit one curve per source from the ``network:e8r1``-like rows and the default row; save; print.
+#: the rows whose answers a calibration is fitted on
+CALIBRATION_ROWS = ("default", "network:e8r1")
 
-    The unrefined answers of the ``network:e8r1`` row get a curve of their own, ``network_initial`` (score: the
-    negative spread of the first pass), since a refinement network's spread says something else.
-    """
+
+def calibration_from_records(records: list[dict[str, Any]], description: str) -> Calibration:
+    """One curve per source from per-sample records (:func:`per_sample_records`) of the ``network:e8r1`` and
+    default rows; the unrefined answers of the ``network:e8r1`` row get a curve of their own,
+    ``network_initial`` (score: the negative spread of the first pass), since a refinement network's spread says
+    something else. Declined answers and answers without a score are left out."""
     by_source: dict[str, tuple[list[float], list[float]]] = defaultdict(lambda: ([], []))
-    for spec, (estimates, errors, initial_errors) in per_sample.items():
-        if spec not in ("default", "network:e8r1"):
+    for record in records:
+        if record["row"] not in CALIBRATION_ROWS or record.get("pitch") is None or record.get("score") is None:
             continue
-        for estimate, error, initial_error in zip(estimates, errors, initial_errors, strict=True):
-            if not estimate.answered or "score" not in estimate.extra:
-                continue
-            scores, errs = by_source[estimate.source]
-            scores.append(float(estimate.extra["score"]))
-            errs.append(float(error))
-            if spec == "network:e8r1" and initial_error is not None and "initial_score" in estimate.extra:
+        scores, errs = by_source[record["source"]]
+        scores.append(float(record["score"]))
+        errs.append(float(record["error_deg"]))
+        if record["row"] == "network:e8r1" and record.get("initial_score") is not None:
+            if record.get("initial_error_deg") is not None:
                 scores, errs = by_source[INITIAL_SOURCE]
-                scores.append(float(estimate.extra["initial_score"]))
-                errs.append(initial_error)
-    calibration = Calibration(
-        {source: fit_curve(s, e) for source, (s, e) in by_source.items()},
-        "fitted by `upright benchmark real --fit-calibration` on the seeded tilts of the real dev split",
-    )
+                scores.append(float(record["initial_score"]))
+                errs.append(float(record["initial_error_deg"]))
+    return Calibration({source: fit_curve(s, e) for source, (s, e) in by_source.items()}, description)
+
+
+def save_calibration(calibration: Calibration, path: str | Path) -> dict:
+    """Save ``calibration`` to ``path`` and print its knots."""
     calibration.save(path)
     rows = []
     for source, curve in calibration.curves.items():
@@ -329,3 +346,14 @@ def fit_and_save(per_sample: dict[str, tuple[list[Any], np.ndarray, list[float |
     print_table(["source", "samples", "score (knot)", "P(error ≤ 5°)", "median error (°)"], rows, "Calibration")
     print(f"saved {path}")
     return calibration.to_json()
+
+
+def fit_and_save(
+    per_sample: dict[str, tuple[list[Any], np.ndarray, list[float | None]]],
+    path: str,
+    samples: list[dict[str, Any]],
+    description: str,
+) -> dict:
+    """Fit the curves on this run's answers (:func:`calibration_from_records`), save them to ``path``, print."""
+    records = [r for spec, row in per_sample.items() for r in per_sample_records(spec, samples, *row)]
+    return save_calibration(calibration_from_records(records, description), path)

@@ -19,6 +19,7 @@ BENCHMARKS = {
     "real": "upright.benchmarks.real",
     "training": "upright.benchmarks.training",
     "compare": "upright.benchmarks.compare",
+    "calibrate": "upright.benchmarks.calibrate",
 }
 # Sub-commands other than ``benchmark``: name → module with ``add_arguments(parser)`` and ``run(args)``.
 COMMANDS = {

@@ -80,11 +80,11 @@ def parse_stage_overrides(values: list[str]) -> dict[str, list[str]]:
 
 def calibration_arguments(out: Path, dev_root: str) -> argparse.Namespace:
     """The ``upright benchmark real`` arguments that fit the chain's confidence curves into ``out``."""
-    from upright.benchmarks.real import _defaults
+    from upright.benchmarks.real import default_arguments
     from upright.weights import SHIPPED_CHAIN, calibration_beside
 
     first, last = SHIPPED_CHAIN[0][0], SHIPPED_CHAIN[-1][0]
-    args = _defaults()
+    args = default_arguments()
     args.root = dev_root
     args.ckpt = str(out / f"{first}.pt")
     args.refiner = str(out / f"{last}.pt")

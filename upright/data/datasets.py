@@ -22,6 +22,7 @@ from upright.data.io import (
     PanoramaError,
     check_fold,
     cross_validation_files,
+    expand_roots,
     find_images,
     load_panorama,
     resize_panorama,
@@ -227,7 +228,8 @@ class FolderPanoramas(PanoramaDataset):
     replaced by the next good file, so an epoch never crashes on one bad file.
 
     Args:
-        root: directory (searched recursively) or a single file.
+        root: directory (searched recursively) or a single file; or several, comma-separated, each of which may
+            be a glob pattern (:func:`upright.data.io.expand_roots`: ``…/real_panoramas_train*``).
         height: ERP height the images are resized to.
         tilts: tilt sampler.
         split_file: optional markdown/text file listing names (file stems or relative paths).
@@ -255,11 +257,15 @@ class FolderPanoramas(PanoramaDataset):
     ) -> None:
         super().__init__(height, tilts)
         self.cache: dict[int, np.ndarray] | None = {} if cache else None
-        self.root = Path(root).expanduser()
-        files = find_images(self.root)
-        if cv_folds:
-            files = cross_validation_files(files, int(cv_folds), int(cv_fold), keep="train")
+        self.roots = expand_roots(root)
+        self.root = self.roots[0] if len(self.roots) == 1 else Path(str(root))
+        files = []
+        for folder in self.roots:  # folds are dealt per folder, as `upright benchmark real --split fold:K/N` does
+            found = find_images(folder)
+            files += cross_validation_files(found, int(cv_folds), int(cv_fold), keep="train") if cv_folds else found
         if split_file is not None:
+            if len(self.roots) > 1:
+                raise ValueError(f"{root}: a split file selects within one folder, not {len(self.roots)}")
             wanted = set(read_split(split_file, split))
             chosen = [f for f in files if f.stem in wanted or str(f.relative_to(self.root)) in wanted]
             found = {f.stem for f in chosen} | {str(f.relative_to(self.root)) for f in chosen}

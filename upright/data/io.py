@@ -68,6 +68,26 @@ def load_panorama(path: str | Path, height: int | None = None) -> np.ndarray:
     return resize_panorama(image, height) if height is not None else image
 
 
+def expand_roots(spec: str | Path) -> list[Path]:
+    """The folders ``spec`` names: comma-separated paths, each of which may be a glob pattern (``*``, ``?``,
+    ``[``) matching folders, e.g. ``../shared/data/real_panoramas_train*`` for every trainable set, present and
+    future. Sorted within a pattern; raises FileNotFoundError naming a pattern that matches no folder."""
+    roots: list[Path] = []
+    for part in [p.strip() for p in str(spec).split(",") if p.strip()]:
+        path = Path(part).expanduser()
+        if not any(ch in part for ch in "*?["):
+            roots.append(path)
+            continue
+        anchor = Path(path.anchor) if path.is_absolute() else Path()
+        matched = sorted(p for p in anchor.glob(str(path.relative_to(anchor))) if p.is_dir())
+        if not matched:
+            raise FileNotFoundError(f"{part}: no folder matches this pattern")
+        roots += matched
+    if not roots:
+        raise ValueError(f"{spec!r} names no folder")
+    return roots
+
+
 def find_images(root: str | Path) -> list[Path]:
     """All image files under ``root`` (recursively), sorted; raises if ``root`` holds none."""
     root = Path(root).expanduser()

@@ -86,6 +86,11 @@ class HybridMethod(Method):
             the unrefined answer, with its wider σ, more often admits the true axis of a strong frame; the
             refined answer is still the one kept when no line evidence qualifies.
         calibration: confidence curves of the line answers (default: the prior's calibration).
+        far_confidence: the most confidence a line answer gets when it lies more than ``far_sigmas`` σ (and
+            more than 5°) from the prior it was sought around. Such an answer is a candidate the prior did not
+            predict — on real photos, a horizontal axis of a strong frame taken for the vertical at the calibrated
+            0.70–0.78 of a sure line answer — so it must not be reported as sure; ``None`` turns the cap off.
+        far_sigmas: how many of the prior's σ count as far.
     """
 
     name = "hybrid"
@@ -100,8 +105,12 @@ class HybridMethod(Method):
         zenith_rule_max_turn_deg: float = 70.0,
         initial_first: bool = True,
         calibration: Calibration | None = None,
+        far_confidence: float | None = 0.5,
+        far_sigmas: float = 2.0,
     ) -> None:
         self.prior = prior
+        self.far_confidence = far_confidence
+        self.far_sigmas = float(far_sigmas)
         self.initial_first = bool(initial_first)
         self.zenith_rule_deg = zenith_rule_deg
         self.zenith_rule_max_turn_deg = float(zenith_rule_max_turn_deg)
@@ -183,6 +192,8 @@ class HybridMethod(Method):
             agreement = float(np.degrees(np.arccos(np.clip(result.up @ centre.up, -1.0, 1.0))))
             score = result.confidence * float(np.exp(-0.5 * (agreement / max(sigma, 5.0)) ** 2))
             confidence, line_sigma = self.calibration(result.source, score)
+            if self.far_confidence is not None and agreement > max(self.far_sigmas * sigma, 5.0):
+                confidence = min(confidence, float(self.far_confidence))
             extra.update(score=score, line_confidence=result.confidence, prior_agreement_deg=agreement)
             out.append(
                 Estimate.from_up(

@@ -31,11 +31,13 @@ from torch import Tensor, nn
 from upright.models.alignment import ALIGNMENTS, ExplicitAlignment, ImplicitAlignment
 from upright.models.blocks import ImageNorm
 from upright.models.convnext import ConvNeXt
+from upright.models.efficientnet import LITE_VARIANTS, EfficientNetLite, SignedInput
 from upright.models.fusion import FusionBlock
 from upright.models.heads import Features, LUTHead, UpFieldHead, angle_head
 from upright.models.vit import CubeViT
 
 __all__ = [
+    "BACKBONES",
     "ENCODER_HEADS",
     "PRESETS",
     "VARIANTS",
@@ -83,6 +85,9 @@ PRESETS: dict[str, dict[str, Any]] = {
         "vit_taps": (1, 2, 3, 3, 4),
     },
 }
+
+#: The CNN branches: the paper's ConvNeXt (sized by the preset) or an ImageNet EfficientNet-Lite.
+BACKBONES: tuple[str, ...] = ("convnext", *LITE_VARIANTS)
 
 #: variant → (ConvNeXt branch, ViT branch, angle head, LUT head)
 VARIANTS: dict[str, tuple[bool, bool, bool, bool]] = {
@@ -262,7 +267,8 @@ _SWITCH_DEFAULTS: dict[str, Any] = {
     "erp_imagenet_norm": False,  # the code feeds the ERP in [0, 1] to the ImageNet ConvNeXt
     "cube_imagenet_norm": True,  # ... and ImageNet-normalises the cube
     "ls_init": 1e-6,
-    "pretrained_path": None,  # local ImageNet ConvNeXt state dict (facebookresearch or timm keys)
+    "pretrained_path": None,  # local ImageNet state dict of the backbone ("imagenet": the Lite package's file)
+    "backbone": "convnext",  # the CNN branch: "convnext" (the paper) | "efficientnet_lite0/1/2" (ImageNet Lite)
 }
 
 
@@ -290,7 +296,10 @@ def build_network(
             ((h, w) kept by ``"flatten"``: for a head trained at another input size, the stride-32 map is
             area-averaged to it), ``up_field`` (also build :class:`~upright.models.heads.UpFieldHead`),
             ``vit_mlp_dim`` (3072 code / 768 paper), ``erp_imagenet_norm``,
-            ``cube_imagenet_norm``, ``ls_init``, ``pretrained_path`` and the architecture keys of
+            ``cube_imagenet_norm``, ``ls_init``, ``backbone`` (``"convnext"``, or an EfficientNet-Lite of
+            :data:`BACKBONES`: the CNN branch; a Lite needs ``hfm=False`` and ``circular_padding`` ``"all"`` or
+            ``"none"``), ``pretrained_path`` (a local ImageNet state dict of the backbone; ``"imagenet"``
+            for a Lite: the file its registry package ships) and the architecture keys of
             :data:`PRESETS` (``convnext_depths``, ``convnext_dims``, ``vit_dim``, ``vit_depth``,
             ``vit_heads``, ``vit_dim_head``, ``vit_taps``).
 
@@ -311,10 +320,13 @@ def build_network(
         raise ValueError(f"img_height must be a multiple of 32 and at least 64, got {h}")
     dims = cfg["convnext_dims"]
     channels = (dims[0], dims[0], dims[1], dims[2], dims[3])  # Cf1..Cf5
+    backbone = cfg["backbone"]
+    if backbone not in BACKBONES:
+        raise ValueError(f"unknown backbone {backbone!r}; choose one of {list(BACKBONES)}")
 
     cnn_enc = vit_enc = None
-    if use_cnn:
-        cnn = ConvNeXt(
+    if use_cnn and backbone == "convnext":
+        cnn: nn.Module = ConvNeXt(
             cfg["convnext_depths"],
             dims,
             circular_padding=cfg["circular_padding"],
@@ -322,6 +334,12 @@ def build_network(
             ls_init=cfg["ls_init"],
         )
         cnn_enc = CNNEncoder(cnn, ImageNorm() if cfg["erp_imagenet_norm"] else None)
+    elif use_cnn:
+        lite = _efficientnet(backbone, cfg)
+        channels = lite.channels
+        cnn_enc = CNNEncoder(lite, SignedInput())
+    if use_vit and backbone != "convnext":
+        raise ValueError(f"backbone={backbone!r} has no ViT counterpart: use it with encoder=cnn (variant {variant!r})")
     if use_vit:
         vit = CubeViT(
             face=h // 2,
@@ -362,8 +380,26 @@ def build_network(
     net = UprightNet(encoder, heads, h, config)
     if cfg["pretrained_path"]:
         if cnn_enc is None:
-            raise ValueError(f"pretrained_path is for the ConvNeXt branch, which variant {variant!r} does not have")
-        from upright.models.pretrained import load_convnext_pretrained
+            raise ValueError(
+                f"pretrained_path is for the CNN branch (ConvNeXt or EfficientNet-Lite), which variant {variant!r} "
+                "does not have"
+            )
+        if isinstance(cnn_enc.cnn, EfficientNetLite):
+            from upright.models.efficientnet import lite_package_file, load_efficientnet_pretrained
 
-        load_convnext_pretrained(cnn_enc.cnn, cfg["pretrained_path"])
+            path = cfg["pretrained_path"]
+            load_efficientnet_pretrained(cnn_enc.cnn, lite_package_file(backbone) if path == "imagenet" else path)
+        else:
+            from upright.models.pretrained import load_convnext_pretrained
+
+            load_convnext_pretrained(cnn_enc.cnn, cfg["pretrained_path"])
     return net
+
+
+def _efficientnet(backbone: str, cfg: dict[str, Any]) -> EfficientNetLite:
+    """The EfficientNet-Lite branch; the ConvNeXt-only switches must be off (they would build nothing)."""
+    if cfg["hfm"]:
+        raise ValueError(f"hfm is a module of the ConvNeXt branch: set hfm=false with backbone={backbone!r}")
+    if cfg["circular_padding"] == "stage1":
+        raise ValueError(f"backbone={backbone!r} pads every convolution alike: circular_padding is all or none")
+    return EfficientNetLite(backbone, circular=cfg["circular_padding"] == "all")

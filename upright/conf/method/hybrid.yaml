@@ -20,3 +20,5 @@ zenith_rule_deg: 30.0   # an unsure prior yields to a sure line answer within 30
 zenith_rule_max_turn_deg: 70.0  # ... but not to one this far from it (a horizontal axis of a camera tilted > 60°)
 skyline: null          # sky/ground boundary candidate (upright.classical.skyline.SkylineConfig fields, {} = its
                        # defaults); off: on the trainable real sets it only competed with the horizon candidate
+far_confidence: 0.5      # the most confidence of a line answer more than far_sigmas σ (and 5°) from the prior
+far_sigmas: 2.0

@@ -1,0 +1,50 @@
+"""`upright benchmark calibrate`: curves fitted on the pooled per-sample answers of several runs."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from upright.benchmarks import calibrate
+from upright.benchmarks.real import calibration_from_records, per_sample_records
+from upright.methods.base import Estimate
+from upright.methods.calibration import Calibration
+
+
+def _records(row: str, seed: int, n: int = 40) -> list[dict]:
+    rng = np.random.default_rng(seed)
+    samples, estimates, errors = [], [], []
+    for i in range(n):
+        spread = float(rng.uniform(0, 10))
+        samples.append({"name": f"p{seed}_{i}", "kind": "outdoor", "range": 30, "seed": 0, "gt": (1.0, 2.0)})
+        extra = {"score": -spread, "initial_score": -2 * spread}
+        estimates.append(Estimate.from_up(np.array([0.0, 0.0, 1.0]), confidence=0.5, sigma_deg=3.0, extra=extra))
+        errors.append(spread * 1.5)  # a wider spread, a larger error
+    return per_sample_records(row, samples, estimates, np.asarray(errors), [3 * e for e in errors])
+
+
+def test_pooled_runs_give_one_curve_per_source(tmp_path) -> None:
+    files = []
+    for seed in (0, 1):
+        path = tmp_path / f"fold{seed}.jsonl"
+        path.write_text("\n".join(json.dumps(r) for r in _records("network:e8r1", seed) + _records("vp", seed)))
+        files.append(path)
+    out = tmp_path / "pooled.calibration.json"
+    args = argparse.Namespace(per_sample=files, out=out, force=False)
+    assert calibrate.run(args) == 0
+    pooled = Calibration.load(out)
+    assert pooled.curves["network"].samples == 80  # both runs, the network:e8r1 row only
+    assert pooled.curves["network_initial"].samples == 80
+    p = pooled.curves["network"].probability
+    assert p == sorted(p) and p[-1] == 1.0 and p[0] == 0.0  # sure where the spread is small
+    alone = calibration_from_records(_records("network:e8r1", 0), "")
+    assert alone.curves["network"].samples == 40
+    assert calibrate.run(args) == 2  # never written over without --force
+    stale = tmp_path / "old.jsonl"
+    stale.write_text(json.dumps({"row": "default", "error_deg": 1.0}) + "\n")
+    assert calibrate.run(argparse.Namespace(per_sample=[stale], out=tmp_path / "x.json", force=False)) == 2
+    broken = tmp_path / "broken.jsonl"
+    broken.write_text("{not json\n")
+    assert calibrate.run(argparse.Namespace(per_sample=[broken], out=tmp_path / "y.json", force=False)) == 2

@@ -1,0 +1,70 @@
+"""`upright benchmark calibrate`: fit confidence curves on the per-sample answers of several runs.
+
+Cross-validation gives every trainable panorama an answer from a network that never saw it, one run per fold::
+
+    upright benchmark real --root '../shared/data/real_panoramas_train*' --split fold:0/3 \\
+        --ckpt fold0.pt --rows network:e8r1,default --seeds 1 --per-sample fold0.jsonl      # and folds 1, 2
+    upright benchmark calibrate fold0.jsonl fold1.jsonl fold2.jsonl --out real_lite0.calibration.json
+
+The curves (:mod:`upright.methods.calibration`) are fitted on the pooled ``network:e8r1`` and ``default`` rows
+(:func:`upright.benchmarks.real.calibration_from_records`), so the confidence of the model trained on every
+panorama is read off answers that were all out of sample. A file without the raw scores (written before they
+were recorded) is refused.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from upright.benchmarks.real import CALIBRATION_ROWS, calibration_from_records, save_calibration
+
+__all__ = ["add_arguments", "read_records", "run"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("per_sample", nargs="+", type=Path, help="per-sample files of upright benchmark real")
+    parser.add_argument("--out", required=True, type=Path, help="calibration JSON to write (never overwritten)")
+    parser.add_argument("--force", action="store_true", help="replace --out if it exists")
+
+
+def read_records(path: Path) -> list[dict]:
+    """Every JSON line of a per-sample file; OSError / ValueError naming the file (and line) otherwise."""
+    records = []
+    for number, line in enumerate(Path(path).read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            record = json.loads(line)
+            str(record["row"]), float(record["error_deg"])
+        except (json.JSONDecodeError, KeyError, TypeError, ValueError) as error:
+            raise ValueError(f"{path}:{number}: not a per-sample line ({error!r})") from None
+        records.append(record)
+    return records
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.out.exists() and not args.force:
+        print(f"upright benchmark calibrate: {args.out} exists (pass --force to replace it)", file=sys.stderr)
+        return 2
+    records = []
+    for path in args.per_sample:
+        try:
+            loaded = read_records(path)
+        except (OSError, ValueError) as error:
+            print(f"upright benchmark calibrate: {error}", file=sys.stderr)
+            return 2
+        rows = [r for r in loaded if r["row"] in CALIBRATION_ROWS]
+        if not rows:
+            print(f"upright benchmark calibrate: {path}: no {' or '.join(CALIBRATION_ROWS)} row", file=sys.stderr)
+            return 2
+        if any("score" not in r for r in rows):
+            print(f"upright benchmark calibrate: {path}: no raw scores (written by an older version)", file=sys.stderr)
+            return 2
+        records += rows
+    names = ", ".join(p.name for p in args.per_sample)
+    description = f"fitted by `upright benchmark calibrate` on {len(records)} answers of {names}"
+    save_calibration(calibration_from_records(records, description), args.out)
+    return 0
