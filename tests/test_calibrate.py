@@ -8,7 +8,7 @@ import json
 import numpy as np
 
 from upright.benchmarks import calibrate
-from upright.benchmarks.real import calibration_from_records, per_sample_records
+from upright.benchmarks.real import calibration_from_records, network_row, per_sample_records
 from upright.methods.base import Estimate
 from upright.methods.calibration import Calibration
 
@@ -29,17 +29,17 @@ def test_pooled_runs_give_one_curve_per_source(tmp_path) -> None:
     files = []
     for seed in (0, 1):
         path = tmp_path / f"fold{seed}.jsonl"
-        path.write_text("\n".join(json.dumps(r) for r in _records("network:e8r1", seed) + _records("vp", seed)))
+        path.write_text("\n".join(json.dumps(r) for r in _records(network_row(), seed) + _records("vp", seed)))
         files.append(path)
     out = tmp_path / "pooled.calibration.json"
     args = argparse.Namespace(per_sample=files, out=out, force=False)
     assert calibrate.run(args) == 0
     pooled = Calibration.load(out)
-    assert pooled.curves["network"].samples == 80  # both runs, the network:e8r1 row only
-    assert pooled.curves["network_initial"].samples == 80
+    assert pooled.curves["network"].samples == 80  # both runs, the network row of the default's switches only
+    assert pooled.curves["network_initial"].samples == 80  # where the records hold an unrefined answer
     p = pooled.curves["network"].probability
     assert p == sorted(p) and p[-1] == 1.0 and p[0] == 0.0  # sure where the spread is small
-    alone = calibration_from_records(_records("network:e8r1", 0), "")
+    alone = calibration_from_records(_records(network_row(), 0), "")
     assert alone.curves["network"].samples == 40
     assert calibrate.run(args) == 2  # never written over without --force
     stale = tmp_path / "old.jsonl"

@@ -211,7 +211,7 @@ def test_the_refiner_experiment_fine_tunes_the_shipped_network_on_small_tilts():
     cfg = compose_cfg(overrides=["experiment=real_cpu_fine"])
     base = compose_cfg(overrides=["experiment=real_cpu"])
     assert (cfg.tilts.max_pitch, cfg.tilts.max_roll) == (15, 15) and cfg.data.tilt.max_pitch == 15
-    assert Path(cfg.init_weights).name == "real_cpu.pt" and Path(cfg.init_weights).is_file()
+    assert Path(cfg.init_weights).name == "real_cpu.pt"  # the stage before's weights (reproduce-weights gives its own)
     assert base.init_weights is None and cfg.model.optimizer.lr < base.model.optimizer.lr
     assert cfg.model.network == base.model.network  # the architecture the weights come from
 
@@ -219,7 +219,7 @@ def test_the_refiner_experiment_fine_tunes_the_shipped_network_on_small_tilts():
 def test_the_high_resolution_refiner_experiment_fine_tunes_the_refiner_at_twice_its_size():
     cfg = compose_cfg(overrides=["experiment=real_cpu_fine_hr"])
     base = compose_cfg(overrides=["experiment=real_cpu_fine"])
-    assert Path(cfg.init_weights).name == "real_cpu_fine.pt" and Path(cfg.init_weights).is_file()
+    assert Path(cfg.init_weights).name == "real_cpu_fine.pt"
     assert cfg.data.height == 2 * base.data.height and cfg.model.network.img_height == cfg.data.height
     # the flatten head keeps the grid it was trained on; nothing else of the architecture changes
     assert list(cfg.model.network.angle_grid) == [base.data.height // 32, base.data.height // 16]

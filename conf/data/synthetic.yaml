@@ -20,6 +20,9 @@ augmentation:
   saturation: 0.2
   splice: 0.0           # P(longitudes or a polar cap come from another upright sample)
 corruption: ${corruption}
+source:                 # what the folder datasets interpolate; the synthetic scenes need none of it, but a
+  cv_folds: 0           # cross-validation override (data.source.cv_folds=K, as reproduce-weights' fold stages
+  cv_fold: 0            # pass) composes here too and changes nothing
 train:
   _target_: upright.data.SyntheticPanoramas
   _partial_: true

@@ -3,13 +3,13 @@
 Cross-validation gives every trainable panorama an answer from a network that never saw it, one run per fold::
 
     upright benchmark real --root '../shared/data/real_panoramas_train*' --split fold:0/3 \\
-        --ckpt fold0.pt --rows network:e8r1,default --seeds 1 --per-sample fold0.jsonl      # and folds 1, 2
+        --ckpt fold0.pt --rows network:e8r0,default --seeds 1 --per-sample fold0.jsonl      # and folds 1, 2
     upright benchmark calibrate fold0.jsonl fold1.jsonl fold2.jsonl --out real_lite0.calibration.json
 
-The curves (:mod:`upright.methods.calibration`) are fitted on the pooled ``network:e8r1`` and ``default`` rows
-(:func:`upright.benchmarks.real.calibration_from_records`), so the confidence of the model trained on every
-panorama is read off answers that were all out of sample. A file without the raw scores (written before they
-were recorded) is refused.
+The curves (:mod:`upright.methods.calibration`) are fitted on the pooled ``default`` rows and the ``network``
+rows with the default's switches (:func:`upright.benchmarks.real.calibration_rows`), so the confidence of the
+model trained on every panorama is read off answers that were all out of sample. A file without the raw scores
+(written before they were recorded) is refused.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import json
 import sys
 from pathlib import Path
 
-from upright.benchmarks.real import CALIBRATION_ROWS, calibration_from_records, save_calibration
+from upright.benchmarks.real import calibration_from_records, calibration_rows, save_calibration
 
 __all__ = ["add_arguments", "read_records", "run"]
 
@@ -56,9 +56,9 @@ def run(args: argparse.Namespace) -> int:
         except (OSError, ValueError) as error:
             print(f"upright benchmark calibrate: {error}", file=sys.stderr)
             return 2
-        rows = [r for r in loaded if r["row"] in CALIBRATION_ROWS]
+        rows = [r for r in loaded if r["row"] in calibration_rows()]
         if not rows:
-            print(f"upright benchmark calibrate: {path}: no {' or '.join(CALIBRATION_ROWS)} row", file=sys.stderr)
+            print(f"upright benchmark calibrate: {path}: no {' or '.join(calibration_rows())} row", file=sys.stderr)
             return 2
         if any("score" not in r for r in rows):
             print(f"upright benchmark calibrate: {path}: no raw scores (written by an older version)", file=sys.stderr)

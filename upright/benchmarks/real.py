@@ -312,23 +312,32 @@ def write_per_sample(path: str | Path, samples: list[dict[str, Any]], rows: dict
     print(f"saved {path} ({len(lines)} answers)")
 
 
-#: the rows whose answers a calibration is fitted on
-CALIBRATION_ROWS = ("default", "network:e8r1")
+def network_row() -> str:
+    """The ``network`` row with the default's switches (``network:e<ensemble>r<refine_steps>`` of the prior in
+    ``upright/conf/method/hybrid.yaml``): the row whose answers the ``network`` curve is fitted on."""
+    prior = method_config("hybrid")["prior"]
+    return f"network:e{int(prior['ensemble'])}r{int(prior['refine_steps'])}"
+
+
+def calibration_rows() -> tuple[str, str]:
+    """The rows whose answers a calibration is fitted on: the default and :func:`network_row`."""
+    return "default", network_row()
 
 
 def calibration_from_records(records: list[dict[str, Any]], description: str) -> Calibration:
-    """One curve per source from per-sample records (:func:`per_sample_records`) of the ``network:e8r1`` and
-    default rows; the unrefined answers of the ``network:e8r1`` row get a curve of their own,
-    ``network_initial`` (score: the negative spread of the first pass), since a refinement network's spread says
-    something else. Declined answers and answers without a score are left out."""
+    """One curve per source from per-sample records (:func:`per_sample_records`) of the default row and the network
+    row with the default's switches (:func:`calibration_rows`); a refining network's unrefined answers get a curve
+    of their own, ``network_initial`` (score: the negative spread of the first pass), since a refinement network's
+    spread says something else. Declined answers and answers without a score are left out."""
+    rows = calibration_rows()
     by_source: dict[str, tuple[list[float], list[float]]] = defaultdict(lambda: ([], []))
     for record in records:
-        if record["row"] not in CALIBRATION_ROWS or record.get("pitch") is None or record.get("score") is None:
+        if record["row"] not in rows or record.get("pitch") is None or record.get("score") is None:
             continue
         scores, errs = by_source[record["source"]]
         scores.append(float(record["score"]))
         errs.append(float(record["error_deg"]))
-        if record["row"] == "network:e8r1" and record.get("initial_score") is not None:
+        if record["row"] == rows[1] and record.get("initial_score") is not None:
             if record.get("initial_error_deg") is not None:
                 scores, errs = by_source[INITIAL_SOURCE]
                 scores.append(float(record["initial_score"]))

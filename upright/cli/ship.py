@@ -1,8 +1,8 @@
 """``upright ship-weights CKPT``: turn a training checkpoint into a small weights file for the package.
 
 Keeps only the network's fp32 state dict and its plain-data hyper-parameters (no optimiser state, no pickled
-code: it loads with ``torch.load(weights_only=True)``). The default output is the shipped model's file,
-``upright/weights/real_cpu.pt``; the file is never written over unless ``--force``.
+code: it loads with ``torch.load(weights_only=True)``). The default output is the shipped prior's file,
+``upright/weights/real_lite0.pt``; the file is never written over unless ``--force``.
 """
 
 from __future__ import annotations

@@ -1,24 +1,29 @@
-"""The weights shipped inside the package: the real-photo model of ``python train.py experiment=real_cpu``.
+"""The weights shipped inside the package: the real-photo model of ``python train.py experiment=real_lite0``.
 
-``real_cpu.pt``, ``real_cpu_fine_hr.pt`` (the network of its refinement steps, 256×512,
-``experiment=real_cpu_fine_hr``) and ``real_cpu_fine.pt`` (the 128×256 refiner that stage starts from,
-``experiment=real_cpu_fine``) hold only a network's state dict and its plain-data hyper-parameters (loadable with
-``torch.load(weights_only=True)``), ``real_cpu.calibration.json`` the confidence curves fitted for the pair, and
-``MODEL_CARD.md`` the data, command, revision, training time and metrics. :func:`strip_checkpoint` makes such a
+``real_lite0.pt`` (the prior: ImageNet EfficientNet-Lite0 fine-tuned on every trainable real panorama),
+``real_cpu_fine_hr.pt`` (the network of its refinement steps, 256×512, ``experiment=real_cpu_fine_hr``) and
+``real_cpu.pt`` (the previous prior, from scratch, ``experiment=real_cpu``; ``--ckpt`` it to compare) hold only a
+network's state dict and its plain-data hyper-parameters (loadable with ``torch.load(weights_only=True)``),
+``<stem>.calibration.json`` the confidence curves fitted for each prior with that refiner (``real_lite0``'s on the
+out-of-fold answers of a cross-validation over the trainable sets), and ``MODEL_CARD.md`` the data, command,
+revision, training time and metrics. :func:`strip_checkpoint` makes such a
 file from a training checkpoint (``upright ship-weights CKPT``).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
 import torch
 
 __all__ = [
+    "CALIBRATION_FOLDS",
     "SHIPPED",
     "SHIPPED_CHAIN",
     "SHIPPED_REFINER",
+    "ChainStage",
     "calibration_beside",
     "shipped_calibration",
     "shipped_refiner",
@@ -26,16 +31,41 @@ __all__ = [
     "strip_checkpoint",
 ]
 
-SHIPPED = "real_cpu"
+SHIPPED = "real_lite0"
 #: the network of the shipped model's refinement steps: real_cpu fine-tuned on nearly upright panoramas, then at
 #: 256×512
 SHIPPED_REFINER = "real_cpu_fine_hr"
-#: the trainings that make the shipped weights, in order: (experiment, the stage whose weights it starts from);
-#: ``upright reproduce-weights OUT`` runs them
-SHIPPED_CHAIN: tuple[tuple[str, str | None], ...] = (
-    (SHIPPED, None),
-    ("real_cpu_fine", SHIPPED),
-    (SHIPPED_REFINER, "real_cpu_fine"),
+#: the folds of the cross-validation whose out-of-fold answers the shipped confidence curves are fitted on
+CALIBRATION_FOLDS = 3
+
+
+@dataclass(frozen=True)
+class ChainStage:
+    """One training of the shipped chain: weights ``OUT/<name>.pt`` from ``python train.py experiment=<experiment>
+    <overrides>``, started from the weights of stage ``start`` (None: from the experiment's own start)."""
+
+    name: str
+    experiment: str
+    start: str | None = None
+    overrides: tuple[str, ...] = ()
+    #: the held-out fold of a cross-validation stage (its network never saw it), else None
+    fold: int | None = None
+
+
+def _fold_stage(k: int) -> ChainStage:
+    cv = (f"data.source.cv_folds={CALIBRATION_FOLDS}", f"data.source.cv_fold={k}")
+    return ChainStage(f"{SHIPPED}_fold{k}", SHIPPED, None, cv, k)
+
+
+#: the trainings that make the shipped weights, in order; ``upright reproduce-weights OUT`` runs them. The
+#: prior is trained once per cross-validation fold (the networks whose out-of-fold answers the confidence curves
+#: are fitted on) and once on every panorama (the one shipped); the refiner has a chain of its own.
+SHIPPED_CHAIN: tuple[ChainStage, ...] = (
+    *(_fold_stage(k) for k in range(CALIBRATION_FOLDS)),
+    ChainStage(SHIPPED, SHIPPED),
+    ChainStage("real_cpu", "real_cpu"),
+    ChainStage("real_cpu_fine", "real_cpu_fine", "real_cpu"),
+    ChainStage(SHIPPED_REFINER, SHIPPED_REFINER, "real_cpu_fine"),
 )
 
 
@@ -49,7 +79,7 @@ def shipped_weights() -> Path:
     if not path.is_file():
         raise FileNotFoundError(
             f"{path}: the shipped weights are missing from this installation; reproduce them with "
-            "`python train.py experiment=real_cpu` and `upright ship-weights <run>/checkpoints/last.ckpt`, "
+            f"`python train.py experiment={SHIPPED}` and `upright ship-weights <run>/checkpoints/last.ckpt`, "
             "or pass a checkpoint (--ckpt PATH)"
         )
     return path
