@@ -164,14 +164,9 @@ def load_checkpoint(
         raise ValueError(f"{path}: cannot rebuild its network ({_describe(network)}): {error}") from error
     prefix = "net."
     state = {k[len(prefix) :]: v for k, v in checkpoint["state_dict"].items() if k.startswith(prefix)}
-    expected = net.state_dict()
-    missing = sorted(set(expected) - set(state))
-    unexpected = sorted(set(state) - set(expected))
-    shapes = [
-        f"{k}: checkpoint {tuple(state[k].shape)} vs network {tuple(v.shape)}"
-        for k, v in expected.items()
-        if k in state and tuple(state[k].shape) != tuple(v.shape)
-    ]
+    from upright.models.pretrained import state_mismatch
+
+    missing, unexpected, shapes = state_mismatch(net.state_dict(), state)  # "key: checkpoint ≠ network shape"
     if missing or unexpected or shapes:
         parts = []
         for name, items in (("missing", missing), ("unexpected", unexpected), ("shape mismatch", shapes)):

@@ -27,6 +27,8 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from upright.models.pretrained import state_mismatch
+
 __all__ = [
     "LITE_VARIANTS",
     "EfficientNetLite",
@@ -235,14 +237,7 @@ def load_efficientnet_pretrained(model: EfficientNetLite, path: str | Path) -> l
         raise ValueError(f"{path}: not a state dict")
     skipped = sorted(k for k in state if k.startswith(_CLASSIFIER_PREFIXES))
     wanted = {k: v for k, v in state.items() if not k.startswith(_CLASSIFIER_PREFIXES)}
-    own = model.state_dict()
-    missing = sorted(set(own) - set(wanted))
-    unexpected = sorted(set(wanted) - set(own))
-    shapes = [
-        f"{k}: {tuple(wanted[k].shape)} ≠ {tuple(v.shape)}"
-        for k, v in own.items()
-        if k in wanted and wanted[k].shape != v.shape
-    ]
+    missing, unexpected, shapes = state_mismatch(model.state_dict(), wanted)
     if missing or unexpected or shapes:
         raise ValueError(
             f"{path}: not {model.variant} weights (missing {missing[:5]}, unexpected {unexpected[:5]}, "

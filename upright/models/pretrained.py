@@ -30,9 +30,22 @@ from pathlib import Path
 import torch
 from torch import Tensor, nn
 
-__all__ = ["LoadResult", "convert_state_dict", "detect_layout", "load_convnext_pretrained"]
+__all__ = ["LoadResult", "convert_state_dict", "detect_layout", "load_convnext_pretrained", "state_mismatch"]
 
 log = logging.getLogger(__name__)
+
+
+def state_mismatch(expected: dict[str, Tensor], given: dict[str, Tensor]) -> tuple[list[str], list[str], list[str]]:
+    """(keys missing from ``given``, keys ``expected`` lacks, "key: given shape ≠ expected shape") of two state
+    dicts; all three empty when ``given`` loads strictly into a module whose state dict is ``expected``."""
+    missing = sorted(set(expected) - set(given))
+    unexpected = sorted(set(given) - set(expected))
+    shapes = [
+        f"{k}: {tuple(given[k].shape)} ≠ {tuple(v.shape)}"
+        for k, v in expected.items()
+        if k in given and tuple(given[k].shape) != tuple(v.shape)
+    ]
+    return missing, unexpected, shapes
 
 _FB_RULES = [
     (r"^downsample_layers\.0\.0\.", "stem.conv."),
