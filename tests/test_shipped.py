@@ -134,8 +134,8 @@ def test_reproduce_weights_plans_the_shipped_chain_each_stage_from_the_one_befor
 
     root = Path(__file__).resolve().parents[1]
     stages = plan(tmp_path, ["trainer=gpu"], root, python="python")
-    assert [s.experiment for s in stages] == [stage.name for stage in SHIPPED_CHAIN]
-    assert SHIPPED in [s.experiment for s in stages] and stages[-1].experiment == SHIPPED_REFINER
+    assert [s.name for s in stages] == [stage.name for stage in SHIPPED_CHAIN]
+    assert SHIPPED in [s.name for s in stages] and stages[-1].name == SHIPPED_REFINER
     folds = [s for s in stages if s.fold is not None]
     assert [s.fold for s in folds] == list(range(CALIBRATION_FOLDS))
     for stage, spec in zip(stages, SHIPPED_CHAIN, strict=True):
@@ -165,7 +165,7 @@ def test_reproduce_weights_stage_overrides_reach_only_their_stage(tmp_path, caps
     per_stage = reproduce.parse_stage_overrides([f"{SHIPPED}:trainer.max_steps=4800", f"{SHIPPED}:seed=7"])
     assert per_stage == {SHIPPED: ["trainer.max_steps=4800", "seed=7"]}
     stages = reproduce.plan(tmp_path, ["trainer=gpu"], root, python="python", stage_overrides=per_stage)
-    (shipped,) = [s for s in stages if s.experiment == SHIPPED]
+    (shipped,) = [s for s in stages if s.name == SHIPPED]
     assert shipped.command[-3:] == ["trainer=gpu", "trainer.max_steps=4800", "seed=7"]  # after the common ones
     assert all(s.command[-1] == "trainer=gpu" for s in stages if s is not shipped)
     with pytest.raises(ValueError, match="STAGE:key=value"):

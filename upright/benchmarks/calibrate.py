@@ -15,34 +15,19 @@ model trained on every panorama is read off answers that were all out of sample.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
+from upright.benchmarks.compare import read_per_sample
 from upright.benchmarks.real import calibration_from_records, calibration_rows, save_calibration
 
-__all__ = ["add_arguments", "read_records", "run"]
+__all__ = ["add_arguments", "run"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("per_sample", nargs="+", type=Path, help="per-sample files of upright benchmark real")
     parser.add_argument("--out", required=True, type=Path, help="calibration JSON to write (never overwritten)")
     parser.add_argument("--force", action="store_true", help="replace --out if it exists")
-
-
-def read_records(path: Path) -> list[dict]:
-    """Every JSON line of a per-sample file; OSError / ValueError naming the file (and line) otherwise."""
-    records = []
-    for number, line in enumerate(Path(path).read_text().splitlines(), 1):
-        if not line.strip():
-            continue
-        try:
-            record = json.loads(line)
-            str(record["row"]), float(record["error_deg"])
-        except (json.JSONDecodeError, KeyError, TypeError, ValueError) as error:
-            raise ValueError(f"{path}:{number}: not a per-sample line ({error!r})") from None
-        records.append(record)
-    return records
 
 
 def run(args: argparse.Namespace) -> int:
@@ -52,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
     records = []
     for path in args.per_sample:
         try:
-            loaded = read_records(path)
+            loaded = [record for _, record in read_per_sample(path)]
         except (OSError, ValueError) as error:
             print(f"upright benchmark calibrate: {error}", file=sys.stderr)
             return 2

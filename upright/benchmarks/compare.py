@@ -37,7 +37,7 @@ import numpy as np
 
 from upright.benchmarks.common import print_table, save_json
 
-__all__ = ["Difference", "add_arguments", "compare", "load_per_sample", "paired_difference", "run"]
+__all__ = ["Difference", "add_arguments", "compare", "load_per_sample", "paired_difference", "read_per_sample", "run"]
 
 #: the fields of a per-sample line that identify its sample (the same on both sides of a comparison)
 SAMPLE_KEY = ("name", "range", "seed")
@@ -112,6 +112,22 @@ def paired_difference(
     )
 
 
+def read_per_sample(path: str | Path) -> list[tuple[int, dict[str, Any]]]:
+    """(line number, record) of every line of a per-sample file (``upright benchmark real --per-sample``);
+    ValueError naming the file and line of one that is not a per-sample record (row, sample key, error)."""
+    records = []
+    for number, line in enumerate(Path(path).read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            record = json.loads(line)
+            tuple(record[k] for k in SAMPLE_KEY), float(record["error_deg"]), str(record["row"])
+        except (json.JSONDecodeError, KeyError, TypeError, ValueError) as error:
+            raise ValueError(f"{path}:{number}: not a per-sample line ({error!r})") from None
+        records.append((number, record))
+    return records
+
+
 def load_per_sample(spec: str) -> tuple[str, dict[tuple, dict[str, Any]]]:
     """The samples of one row of a per-sample file, keyed by (name, range, seed): ``FILE`` or ``FILE:ROW``.
 
@@ -126,16 +142,8 @@ def load_per_sample(spec: str) -> tuple[str, dict[tuple, dict[str, Any]]]:
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such per-sample file (write one with upright benchmark real --per-sample)")
     by_row: dict[str, dict[tuple, dict[str, Any]]] = defaultdict(dict)
-    for number, line in enumerate(path.read_text().splitlines(), 1):
-        if not line.strip():
-            continue
-        try:
-            record = json.loads(line)
-            key = tuple(record[k] for k in SAMPLE_KEY)
-            float(record["error_deg"])
-            row_name = str(record["row"])
-        except (json.JSONDecodeError, KeyError, TypeError, ValueError) as error:
-            raise ValueError(f"{path}:{number}: not a per-sample line ({error!r})") from None
+    for number, record in read_per_sample(path):
+        key, row_name = tuple(record[k] for k in SAMPLE_KEY), str(record["row"])
         if key in by_row[row_name]:
             raise ValueError(f"{path}:{number}: row {row_name!r} holds sample {key} twice (two runs in one file?)")
         by_row[row_name][key] = record

@@ -41,7 +41,7 @@ class Stage:
     """One training of the chain: its name, its command, its run folder, the weights it ships and, for a
     cross-validation stage, the fold it held out."""
 
-    experiment: str
+    name: str
     command: list[str]
     run_dir: Path
     weights: Path
@@ -94,7 +94,7 @@ def calibration_arguments(stage: Stage, out: Path, trainable: str, per_sample: P
     from upright.weights import CALIBRATION_FOLDS, SHIPPED_REFINER
 
     if stage.fold is None:
-        raise ValueError(f"{stage.experiment} is not a cross-validation stage")
+        raise ValueError(f"{stage.name} is not a cross-validation stage")
     args = default_arguments()
     args.root = trainable
     args.split = f"fold:{stage.fold}/{CALIBRATION_FOLDS}"
@@ -109,7 +109,7 @@ def calibration_arguments(stage: Stage, out: Path, trainable: str, per_sample: P
 def fit_out_of_fold(stages: list[Stage], out: Path, trainable: str) -> Path:
     """Fit the shipped prior's confidence curves on the out-of-fold answers of the cross-validation stages, twice
     (the network's curve sets the hybrid's σ, which the second pass sees); return the calibration file."""
-    from upright.benchmarks.calibrate import read_records
+    from upright.benchmarks.compare import read_per_sample
     from upright.benchmarks.real import calibration_from_records, save_calibration
     from upright.benchmarks.real import run as benchmark
     from upright.weights import SHIPPED, calibration_beside
@@ -124,7 +124,7 @@ def fit_out_of_fold(stages: list[Stage], out: Path, trainable: str) -> Path:
             files.append(work / f"pass{p}_fold{stage.fold}.jsonl")
             if not files[-1].is_file():
                 benchmark(calibration_arguments(stage, out, trainable, files[-1]))
-        records = [r for f in files for r in read_records(f)]
+        records = [r for f in files for _, r in read_per_sample(f)]
         described = f"out-of-fold answers of {len(folds)} cross-validation networks ({len(records)} answers), pass {p}"
         fitted = work / f"pass{p}.calibration.json"
         save_calibration(
@@ -221,13 +221,13 @@ def run(args: argparse.Namespace) -> int:
             stage.run_dir.rename(kept)  # kept whole; the resumed run gets a fresh folder
             resume_from = kept / interrupted.relative_to(stage.run_dir)
             command = [*command, f"ckpt_path={resume_from.resolve()}"]
-            print(f"resuming {stage.experiment} from {resume_from}", flush=True)
+            print(f"resuming {stage.name} from {resume_from}", flush=True)
         result = subprocess.run(command, cwd=root)
         if result.returncode != 0:
-            return _error(f"training {stage.experiment} failed (exit {result.returncode}); its run: {stage.run_dir}")
+            return _error(f"training {stage.name} failed (exit {result.returncode}); its run: {stage.run_dir}")
         checkpoint = stage.run_dir / "checkpoints" / "last.ckpt"
         if not checkpoint.is_file():
-            return _error(f"training {stage.experiment} wrote no {checkpoint}")
+            return _error(f"training {stage.name} wrote no {checkpoint}")
         path = strip_checkpoint(checkpoint, stage.weights)
         print(f"wrote {path} ({path.stat().st_size / 2**20:.1f} MiB)", flush=True)
     from upright.data.io import expand_roots

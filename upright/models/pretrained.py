@@ -47,6 +47,7 @@ def state_mismatch(expected: dict[str, Tensor], given: dict[str, Tensor]) -> tup
     ]
     return missing, unexpected, shapes
 
+
 _FB_RULES = [
     (r"^downsample_layers\.0\.0\.", "stem.conv."),
     (r"^downsample_layers\.0\.1\.", "stem.norm."),
