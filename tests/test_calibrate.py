@@ -48,3 +48,13 @@ def test_pooled_runs_give_one_curve_per_source(tmp_path) -> None:
     broken = tmp_path / "broken.jsonl"
     broken.write_text("{not json\n")
     assert calibrate.run(argparse.Namespace(per_sample=[broken], out=tmp_path / "y.json", force=False)) == 2
+
+
+def test_a_hybrid_answer_keeps_what_it_says_of_its_prior() -> None:
+    # the rules on line answers far from the prior are studied out of fold from these fields
+    extra = {"score": 0.1, "prior_turn_deg": 7.5, "prior_agreement_deg": 3.0, "unrelated": 1.0}
+    estimate = Estimate.from_up(np.array([0.0, 0.0, 1.0]), confidence=0.5, sigma_deg=3.0, extra=extra)
+    sample = {"name": "p", "kind": "outdoor", "range": 30, "seed": 0, "gt": (1.0, 2.0)}
+    (record,) = per_sample_records("default", [sample], [estimate], np.asarray([2.0]))
+    assert record["prior_turn_deg"] == 7.5 and record["prior_agreement_deg"] == 3.0
+    assert "unrelated" not in record and "line_confidence" not in record

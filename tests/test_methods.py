@@ -503,3 +503,23 @@ def test_a_line_answer_far_from_the_prior_is_never_reported_as_sure() -> None:
     near = FixedPrior(_offset(truth, 3.0, seed=2), confidence=0.9, sigma=5.0)
     (kept,) = HybridMethod(near, calibration=sure).estimate([image])
     assert kept.source == "manhattan" and kept.confidence == pytest.approx(0.9)
+
+
+def test_a_weak_line_answer_away_from_the_prior_is_not_reported_as_sure() -> None:
+    # 8° from a prior of σ 5° is inside the far rule's 2σ; a weak answer there is capped all the same (here every
+    # answer counts as weak: weak_score 1.0), a weak one 3° from the prior and a strong one 8° away are not.
+    from upright.methods.calibration import Calibration, Curve
+
+    gt = (15.0, -10.0)
+    image = (_tilted(0, "indoor", *gt).permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    truth = up_vector(*gt).double().numpy()
+    sure = Calibration({"manhattan": Curve([0.0, 1.0], [0.9, 0.9], [1.0, 1.0])})
+    away = FixedPrior(_offset(truth, 8.0, seed=2), confidence=0.9, sigma=5.0)
+    (weak,) = HybridMethod(away, calibration=sure, weak_score=1.0).estimate([image])
+    assert weak.source == "manhattan" and _angle(weak.up, truth) < 1.0 and weak.confidence == 0.5
+    assert weak.extra["prior_turn_deg"] == pytest.approx(8.0, abs=1.0)
+    (strong,) = HybridMethod(away, calibration=sure, weak_score=0.0).estimate([image])
+    assert strong.confidence == pytest.approx(0.9)
+    near = FixedPrior(_offset(truth, 3.0, seed=2), confidence=0.9, sigma=5.0)
+    (kept,) = HybridMethod(near, calibration=sure, weak_score=1.0).estimate([image])
+    assert kept.confidence == pytest.approx(0.9)

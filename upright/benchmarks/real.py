@@ -267,6 +267,10 @@ def run(args: argparse.Namespace | None = None) -> dict:
     return result
 
 
+#: what a hybrid answer says of its prior, kept in the per-sample records to study confidence rules out of fold
+HYBRID_DIAGNOSTICS = ("line_confidence", "prior_agreement_deg", "prior_turn_deg", "prior_sigma_deg")
+
+
 def per_sample_records(
     spec: str,
     samples: list[dict[str, Any]],
@@ -275,8 +279,9 @@ def per_sample_records(
     initial_errors: list[float | None] | None = None,
 ) -> list:
     """One JSON-ready record per sample of a row: what ``upright benchmark compare`` pairs and scores, with the
-    raw ``score`` behind the confidence (and a refining network's ``initial_score`` / ``initial_error_deg``), from
-    which ``upright benchmark calibrate`` fits confidence curves over several runs (e.g. out-of-fold answers)."""
+    raw ``score`` behind the confidence (and a refining network's ``initial_score`` / ``initial_error_deg``; a hybrid
+    answer's :data:`HYBRID_DIAGNOSTICS`), from which ``upright benchmark calibrate`` fits confidence curves over
+    several runs (e.g. out-of-fold answers)."""
     records = []
     initial_errors = initial_errors or [None] * len(samples)
     for sample, estimate, error, initial_error in zip(samples, estimates, errors, initial_errors, strict=True):
@@ -298,6 +303,7 @@ def per_sample_records(
                 "score": None if score is None else float(score),
                 "initial_score": None if initial_score is None else float(initial_score),
                 "initial_error_deg": None if initial_error is None else float(initial_error),
+                **{key: float(estimate.extra[key]) for key in HYBRID_DIAGNOSTICS if key in estimate.extra},
             }
         )
     return records

@@ -91,6 +91,12 @@ class HybridMethod(Method):
             predict — on real photos, a horizontal axis of a strong frame taken for the vertical at the calibrated
             0.70–0.78 of a sure line answer — so it must not be reported as sure; ``None`` turns the cap off.
         far_sigmas: how many of the prior's σ count as far.
+        weak_score: a line answer scoring below this (its evidence strength times its agreement with the centre it
+            was sought around) that lies more than ``weak_far_deg`` from the prior's final answer also gets at most
+            ``far_confidence``. Out of fold on the trainable real sets (2026-12-20) such answers were within 5° on
+            0.53 and held every answer more than 12° off that the far rule let through at confidence ≥ 0.7, while
+            the stronger answers as far from the prior were within 5° on 0.96; ``None`` turns it off.
+        weak_far_deg: how far from the prior's final answer a weak line answer counts as far, degrees.
     """
 
     name = "hybrid"
@@ -107,8 +113,12 @@ class HybridMethod(Method):
         calibration: Calibration | None = None,
         far_confidence: float | None = 0.5,
         far_sigmas: float = 2.0,
+        weak_score: float | None = 0.15,
+        weak_far_deg: float = 6.0,
     ) -> None:
         self.prior = prior
+        self.weak_score = weak_score
+        self.weak_far_deg = float(weak_far_deg)
         self.far_confidence = far_confidence
         self.far_sigmas = float(far_sigmas)
         self.initial_first = bool(initial_first)
@@ -172,6 +182,16 @@ class HybridMethod(Method):
         alone = self._zenith_rule(line_alone, centre, result)
         return (alone if alone is not None else result), sigma
 
+    def _far(self, agreement: float, sigma: float, score: float, turn: float) -> bool:
+        """Whether a line answer is one the prior did not predict: more than ``far_sigmas`` σ (and 5°) from the
+        centre it was sought around (``agreement``), or weak and more than ``weak_far_deg`` from the prior's final
+        answer (``turn``)."""
+        if self.far_confidence is None:
+            return False
+        if agreement > max(self.far_sigmas * sigma, 5.0):
+            return True
+        return self.weak_score is not None and score < self.weak_score and turn > self.weak_far_deg
+
     def estimate(self, images: Sequence[np.ndarray]) -> list[Estimate]:
         priors = self.prior.estimate(images)
         out = []
@@ -191,10 +211,13 @@ class HybridMethod(Method):
                 continue
             agreement = float(np.degrees(np.arccos(np.clip(result.up @ centre.up, -1.0, 1.0))))
             score = result.confidence * float(np.exp(-0.5 * (agreement / max(sigma, 5.0)) ** 2))
+            turn = float(np.degrees(np.arccos(np.clip(result.up @ prior.up, -1.0, 1.0))))
             confidence, line_sigma = self.calibration(result.source, score)
-            if self.far_confidence is not None and agreement > max(self.far_sigmas * sigma, 5.0):
+            if self._far(agreement, sigma, score, turn):
                 confidence = min(confidence, float(self.far_confidence))
-            extra.update(score=score, line_confidence=result.confidence, prior_agreement_deg=agreement)
+            extra.update(
+                score=score, line_confidence=result.confidence, prior_agreement_deg=agreement, prior_turn_deg=turn
+            )
             out.append(
                 Estimate.from_up(
                     result.up,

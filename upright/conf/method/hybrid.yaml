@@ -22,3 +22,5 @@ skyline: null          # sky/ground boundary candidate (upright.classical.skylin
                        # defaults); off: on the trainable real sets it only competed with the horizon candidate
 far_confidence: 0.5      # the most confidence of a line answer more than far_sigmas σ (and 5°) from the prior
 far_sigmas: 2.0
+weak_score: 0.15         # ... and of a weak line answer (score below this) more than weak_far_deg from the prior's
+weak_far_deg: 6.0        # final answer
