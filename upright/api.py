@@ -32,10 +32,24 @@ import torch
 from torch import Tensor
 
 from upright.data.io import MIN_HEIGHT, PanoramaError, check_panorama_shape, read_rgb, resize_panorama
-from upright.geometry import correct_bands, rotation_matrix
+from upright.geometry import correct_uint8, rotation_matrix
 from upright.methods.base import DECLINED, Method
+from upright.models.checkpoint import describe_network, load_checkpoint, resolve_device
 
-__all__ = ["METHODS", "MODES", "Corrector", "DeclinedError", "Prediction", "load_checkpoint", "resolve_device"]
+# load_checkpoint, resolve_device and correct_uint8 live in upright.models.checkpoint and upright.geometry; they
+# are re-exported here for callers of earlier versions.
+__all__ = [
+    "METHODS",
+    "MODES",
+    "Corrector",
+    "DeclinedError",
+    "Prediction",
+    "correct_uint8",
+    "describe_network",
+    "load_checkpoint",
+    "network_input",
+    "resolve_device",
+]
 
 METHODS = ("network", "vp", "hybrid")
 MODES = ("angle", "lut")
@@ -97,90 +111,6 @@ class Prediction:
         return record
 
 
-def resolve_device(device: str | torch.device | None) -> torch.device:
-    """``auto``/``None`` → cuda when available, else cpu; anything else as given (checked for CUDA)."""
-    if device is None or str(device) == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    device = torch.device(device)
-    if device.type == "cuda" and not torch.cuda.is_available():
-        raise ValueError(f"device={device}: CUDA is not available on this machine (use --device cpu)")
-    return device
-
-
-# -- checkpoints ---------------------------------------------------------------------------------------------------
-def _describe(network: Mapping[str, Any]) -> str:
-    return f"preset={network.get('preset', 'paper')!r}, variant={_variant(network)!r}"
-
-
-def _variant(network: Mapping[str, Any]) -> str:
-    from upright.models.network import variant_of
-
-    return variant_of(network.get("variant"), network.get("encoder"), network.get("heads"))
-
-
-def load_checkpoint(
-    path: str | Path, *, preset: str | None = None, variant: str | None = None
-) -> tuple[torch.nn.Module, dict[str, Any]]:
-    """Rebuild the network of a training checkpoint and load its weights.
-
-    Reads with ``torch.load(weights_only=True)``. ``preset`` / ``variant``, when given, are expectations: a
-    checkpoint of another preset or variant raises ``ValueError`` naming both. A state dict that does not fit
-    the rebuilt network raises ``ValueError`` naming the checkpoint and the mismatching keys or shapes.
-
-    Returns:
-        (network in eval mode on the CPU, the checkpoint's ``network`` hyper-parameters).
-    """
-    from upright.models import build_network
-
-    path = Path(path).expanduser()
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such checkpoint file")
-    try:
-        checkpoint = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as error:  # noqa: BLE001 - any unpickling/format error becomes one clear message
-        raise ValueError(f"{path}: not a loadable checkpoint (torch.load weights_only=True): {error}") from error
-    if not isinstance(checkpoint, Mapping) or "state_dict" not in checkpoint:
-        raise ValueError(f"{path}: not a training checkpoint (no 'state_dict'; written by train.py?)")
-    hparams = checkpoint.get("hyper_parameters") or {}
-    network = dict(hparams.get("network") or {})
-    if not network:
-        raise ValueError(f"{path}: checkpoint has no 'network' hyper-parameters (written by train.py?)")
-    try:
-        have_preset, have_variant = network.get("preset", "paper"), _variant(network)
-    except ValueError as error:
-        raise ValueError(f"{path}: its network hyper-parameters are inconsistent: {error}") from error
-    wrong = []
-    if preset is not None and preset != have_preset:
-        wrong.append(f"preset={preset!r}")
-    if variant is not None and variant != have_variant:
-        wrong.append(f"variant={variant!r}")
-    if wrong:
-        raise ValueError(f"{path}: checkpoint is {_describe(network)} but {', '.join(wrong)} was expected")
-    # Weights come from the checkpoint: never read the ImageNet initialisation it was trained from.
-    kwargs = {k: v for k, v in network.items() if v is not None and k != "pretrained_path"}
-    try:
-        net = build_network(**kwargs)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{path}: cannot rebuild its network ({_describe(network)}): {error}") from error
-    prefix = "net."
-    state = {k[len(prefix) :]: v for k, v in checkpoint["state_dict"].items() if k.startswith(prefix)}
-    from upright.models.pretrained import state_mismatch
-
-    missing, unexpected, shapes = state_mismatch(net.state_dict(), state)  # "key: checkpoint ≠ network shape"
-    if missing or unexpected or shapes:
-        parts = []
-        for name, items in (("missing", missing), ("unexpected", unexpected), ("shape mismatch", shapes)):
-            if items:
-                more = f" (+{len(items) - 3} more)" if len(items) > 3 else ""
-                parts.append(f"{name} {len(items)}: {', '.join(items[:3])}{more}")
-        raise ValueError(
-            f"{path}: its weights do not fit the network rebuilt from its hyper-parameters ({_describe(network)}): "
-            + "; ".join(parts)
-        )
-    net.load_state_dict(state)
-    return net.eval(), network
-
-
 # -- image helpers -------------------------------------------------------------------------------------------------
 def _as_rgb_uint8(image: np.ndarray | Tensor, name: str) -> np.ndarray:
     """An H×W×3 uint8 RGB array from numpy (uint8 / uint16 / float [0, 1], H×W, H×W×1|3|4) or torch (3×H×W)."""
@@ -209,42 +139,6 @@ def _as_rgb_uint8(image: np.ndarray | Tensor, name: str) -> np.ndarray:
     elif image.shape[2] == 4:
         image = image[..., :3]
     return np.ascontiguousarray(image)
-
-
-def correct_uint8(
-    image: np.ndarray,
-    pitch: float,
-    roll: float,
-    *,
-    device: torch.device | str = "cpu",
-    band_pixels: int = BAND_PIXELS,
-) -> np.ndarray:
-    """Angle compensation of one uint8 H×W×3 panorama at its full resolution → uint8 H×W×3.
-
-    Same maths as :func:`upright.geometry.correct` (``upright(d) = tilted(R·d)``, bilinear, longitude wrap,
-    latitude clamp), but each band of ``band_pixels`` output pixels is rounded straight into the uint8 result,
-    so an 8192×4096 image needs one float32 copy of the input (plus its column-padded copy) and small bands.
-    """
-    device = torch.device(device)
-    h, w = image.shape[:2]
-    tilted = torch.empty((1, 3, h, w), dtype=torch.float32, device=device)
-    tilted.copy_(torch.from_numpy(image).to(device).permute(2, 0, 1)[None])
-    tilted.mul_(1.0 / 255.0)
-    out = np.empty((h, w, 3), dtype=np.uint8)
-    with torch.no_grad():
-        for row0, row1, band in correct_bands(tilted, float(pitch), float(roll), max_pixels=band_pixels):
-            band = band[0].clamp_(0, 1).mul_(255.0).round_().to(torch.uint8)  # 3×rows×w
-            out[row0:row1] = band.permute(1, 2, 0).cpu().numpy()
-    _release_pad_buffer(tilted)
-    return out
-
-
-def _release_pad_buffer(erp: Tensor) -> None:
-    """Drop the geometry module's cached column-padded copy of a large image (it keeps one per shape)."""
-    from upright.geometry.sphere import release_pad_buffers
-
-    if erp.numel() > BAND_PIXELS:
-        release_pad_buffers(tuple(erp.shape))
 
 
 def network_input(image: np.ndarray, height: int) -> np.ndarray:

@@ -19,10 +19,10 @@ import cv2
 import numpy as np
 import torch
 
-from upright.api import resolve_device
 from upright.benchmarks.common import print_table, save_json, time_call
 from upright.data import BatchTransform, FolderPanoramas
 from upright.geometry import erp_to_cube, tilt
+from upright.models.checkpoint import resolve_device
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -41,7 +41,7 @@ def _test_batch(batch: int, height: int) -> torch.Tensor:
     return torch.nn.functional.interpolate(coarse, (height, 2 * height), mode="bilinear", align_corners=False)
 
 
-def _pipeline_rate(files: int, height: int, batch: int, workers: int) -> float:
+def pipeline_rate(files: int, height: int, batch: int, workers: int) -> float:
     from torch.utils.data import DataLoader
 
     transform = BatchTransform()
@@ -110,7 +110,7 @@ def run(args: argparse.Namespace | None = None) -> dict:
         )
     except ImportError:
         print("py360convert not installed: pip install py360convert (dev extra) for the comparison")
-    results["pipeline"] = _pipeline_rate(args.pipeline_files, h, min(b, 6), args.workers)
+    results["pipeline"] = pipeline_rate(args.pipeline_files, h, min(b, 6), args.workers)
 
     def ratio(ours: str, theirs: str) -> str:  # like for like only: both on the CPU
         return f"{results[ours] / results[theirs]:.1f}×" if theirs in results and device.type == "cpu" else "–"

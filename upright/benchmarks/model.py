@@ -55,7 +55,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", type=Path, default=None, metavar="PATH", help="also write the results here")
 
 
-def _time(model: torch.nn.Module, args: tuple, device: torch.device, dtype: str, warmup: int, repeats: int) -> float:
+def latency_ms(model: torch.nn.Module, args: tuple, device: torch.device, dtype: str, warmup: int, repeats: int) -> float:
     """Median latency in ms of ``model(*args)``."""
     autocast = torch.autocast(device.type, dtype=torch.bfloat16, enabled=dtype == "bf16")
     cuda = device.type == "cuda"
@@ -116,7 +116,7 @@ def measure(
     erp = torch.rand(batch, 3, h, 2 * h, device=device)
     cube = torch.rand(batch, 6, 3, h // 2, h // 2, device=device)
     for dtype in dtypes:
-        ms = _time(model, (erp, cube), device, dtype, warmup, repeats)
+        ms = latency_ms(model, (erp, cube), device, dtype, warmup, repeats)
         row[f"{dtype}_ms"] = ms
         row[f"{dtype}_fps"] = 1e3 * batch / ms
     del model, erp, cube
@@ -151,7 +151,7 @@ def _table(rows: list[dict[str, Any]], dtypes: list[str], device: str) -> str:
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
     """Benchmark the rows of the requested presets, print Table X, optionally write JSON; return results."""
-    from upright.api import resolve_device
+    from upright.models.checkpoint import resolve_device
 
     presets = [p.strip() for p in args.preset.split(",") if p.strip()]
     dtypes = [d.strip() for d in args.dtypes.split(",") if d.strip()]

@@ -87,8 +87,8 @@ def runtime_row(
     ort: bool = True,
 ) -> dict[str, Any]:
     """Counts, eager and ONNX Runtime latency (and their max |Δangle|) of one network configuration."""
-    from upright.benchmarks.model import _time, size_row
-    from upright.cli.export import FullModel, example_inputs, export_onnx, onnx_feeds
+    from upright.benchmarks.model import latency_ms, size_row
+    from upright.export import FullModel, example_inputs, export_onnx, onnx_feeds
     from upright.models import build_network
 
     row = size_row(preset, variant, alignment)
@@ -97,7 +97,7 @@ def runtime_row(
     net = build_network(preset, variant=variant, alignment=alignment).eval()
     erp, cube = example_inputs(h, batch)
     model = FullModel(net.to(device)).eval()
-    row["eager_ms"] = _time(model, (erp.to(device), cube.to(device)), device, "fp32", warmup, repeats)
+    row["eager_ms"] = latency_ms(model, (erp.to(device), cube.to(device)), device, "fp32", warmup, repeats)
     row["eager_fps"] = 1e3 * batch / row["eager_ms"]
     if ort:
         model = FullModel(net.cpu()).eval()
@@ -143,11 +143,11 @@ def _jpeg(height: int, path: Path) -> None:
 def pipeline_rates(args: argparse.Namespace, net_height: int = 128) -> dict[str, float]:
     """images/s of the training loader and of the predict input path (full-res JPEG → network input + cube)."""
     from upright.api import network_input
-    from upright.benchmarks.geometry import _pipeline_rate
+    from upright.benchmarks.geometry import pipeline_rate
     from upright.data.io import read_rgb
     from upright.geometry import erp_to_cube
 
-    rates = {"train_loader_256x512": _pipeline_rate(args.pipeline_files, 256, 6, args.workers)}
+    rates = {"train_loader_256x512": pipeline_rate(args.pipeline_files, 256, 6, args.workers)}
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "pano.jpg"
         _jpeg(args.full_height, path)
@@ -165,8 +165,7 @@ def pipeline_rates(args: argparse.Namespace, net_height: int = 128) -> dict[str,
 
 def correction_rates(height: int, device: torch.device, repeats: int = 3) -> dict[str, float]:
     """Megapixels/s of full-resolution angle compensation (float tensor and uint8 → uint8)."""
-    from upright.api import correct_uint8
-    from upright.geometry import correct
+    from upright.geometry import correct, correct_uint8
 
     megapixels = height * 2 * height / 1e6
     rng = np.random.default_rng(0)
@@ -192,7 +191,7 @@ def correction_rates(height: int, device: torch.device, repeats: int = 3) -> dic
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
     """Run the three tables, print them, optionally write JSON; return the results."""
-    from upright.api import resolve_device
+    from upright.models.checkpoint import resolve_device
 
     presets = [p.strip() for p in args.preset.split(",") if p.strip()]
     variants = [v.strip() for v in args.variants.split(",") if v.strip()]

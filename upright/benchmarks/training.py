@@ -116,8 +116,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     """Time the steps of every experiment × mode, print the table, optionally write JSON; return the results."""
     from hydra.utils import instantiate
 
-    from upright.api import resolve_device
-    from upright.cli.reproduce import find_root
+    from upright.models.checkpoint import resolve_device
+    from upright.runs import find_root
 
     modes = [m.strip() for m in args.modes.split(",") if m.strip()]
     if bad := sorted(set(modes) - set(MODES)):

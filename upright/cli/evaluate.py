@@ -7,7 +7,8 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from upright.cli.train import (
+from upright.lit import plain
+from upright.runs import (
     fresh_job_logging,
     instantiate_loggers,
     numeric_metrics,
@@ -15,7 +16,6 @@ from upright.cli.train import (
     print_metrics,
     recorded,
 )
-from upright.lit import plain
 
 log = logging.getLogger(__name__)
 

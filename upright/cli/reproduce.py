@@ -33,6 +33,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from upright.runs import find_root
+
 DEFAULT_TRAINABLE = "../shared/data/real_panoramas_train*"  # relative to the checkout, like data=real_all's folders
 
 
@@ -134,19 +136,6 @@ def fit_out_of_fold(stages: list[Stage], out: Path, trainable: str) -> Path:
             calibration_beside(stage.weights).write_text(fitted.read_text())
     target.write_text(fitted.read_text())
     return target
-
-
-def find_root(given: Path | None) -> Path:
-    """The repository checkout holding ``train.py`` and ``conf/``: ``given``, the working directory or the
-    checkout the package is installed from (editable install); ValueError when there is none."""
-    candidates = [given] if given is not None else [Path.cwd(), Path(__file__).resolve().parents[2]]
-    for root in candidates:
-        if (root / "train.py").is_file() and (root / "conf" / "train.yaml").is_file():
-            return root.resolve()
-    raise ValueError(
-        f"no repository checkout (train.py and conf/train.yaml) in {', '.join(map(str, candidates))}: run it from "
-        "the checkout's root or pass --root"
-    )
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -7,6 +7,7 @@ import math
 import threading
 from collections.abc import Iterator
 
+import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import Tensor
@@ -370,3 +371,37 @@ def up_from_field(field: Tensor, weights: Tensor | None = None, iterations: int 
         weight = base / (1.0 + (angle / scale) ** 2)
         mean = F.normalize((votes * weight[:, None]).sum(-1), dim=-1, eps=_EPS)
     return mean
+
+
+def correct_uint8(
+    image: np.ndarray,
+    pitch: float,
+    roll: float,
+    *,
+    device: torch.device | str = "cpu",
+    band_pixels: int = MAX_PIXELS_PER_BAND,
+) -> np.ndarray:
+    """Angle compensation of one uint8 H×W×3 panorama at its full resolution → uint8 H×W×3.
+
+    Same maths as :func:`upright.geometry.correct` (``upright(d) = tilted(R·d)``, bilinear, longitude wrap,
+    latitude clamp), but each band of ``band_pixels`` output pixels is rounded straight into the uint8 result,
+    so an 8192×4096 image needs one float32 copy of the input (plus its column-padded copy) and small bands.
+    """
+    device = torch.device(device)
+    h, w = image.shape[:2]
+    tilted = torch.empty((1, 3, h, w), dtype=torch.float32, device=device)
+    tilted.copy_(torch.from_numpy(image).to(device).permute(2, 0, 1)[None])
+    tilted.mul_(1.0 / 255.0)
+    out = np.empty((h, w, 3), dtype=np.uint8)
+    with torch.no_grad():
+        for row0, row1, band in correct_bands(tilted, float(pitch), float(roll), max_pixels=band_pixels):
+            band = band[0].clamp_(0, 1).mul_(255.0).round_().to(torch.uint8)  # 3×rows×w
+            out[row0:row1] = band.permute(1, 2, 0).cpu().numpy()
+    _release_pad_buffer(tilted)
+    return out
+
+
+def _release_pad_buffer(erp: Tensor) -> None:
+    """Drop the cached column-padded copy of a large image (one is kept per shape)."""
+    if erp.numel() > MAX_PIXELS_PER_BAND:
+        release_pad_buffers(tuple(erp.shape))

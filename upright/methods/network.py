@@ -43,6 +43,7 @@ from upright.geometry import (
 )
 from upright.methods.base import Estimate, Method
 from upright.methods.calibration import Calibration
+from upright.models.checkpoint import load_checkpoint, resolve_device
 
 __all__ = ["INITIAL_SOURCE", "READOUTS", "NetworkMethod", "copy_rotations", "robust_mean", "angles_from_lut"]
 
@@ -147,7 +148,6 @@ class NetworkMethod(Method):
         readout: str = "auto",
         refiner: str | Path | torch.nn.Module = "auto",
     ) -> None:
-        from upright.api import load_checkpoint, resolve_device
         from upright.weights import calibration_beside, shipped_refiner, shipped_weights
 
         if ensemble < 1 or refine_steps < 0:
@@ -197,8 +197,6 @@ class NetworkMethod(Method):
             self.refiner = NetworkMethod(refiner, **same)
 
     def to(self, device: str | torch.device) -> NetworkMethod:
-        from upright.api import resolve_device
-
         self.device = resolve_device(device)
         self.network.to(self.device)
         if self.refiner is not self:

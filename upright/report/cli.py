@@ -13,40 +13,15 @@ from __future__ import annotations
 import argparse
 import datetime as _dt
 import logging
-import os
-import re
 import sys
 from collections import Counter
-from dataclasses import dataclass, field
 from pathlib import Path
 
 from upright.report import tables as T
+from upright.report.common import Report, job_labels, relative_path, safe_name
 from upright.report.jobs import OK, Job, Multirun, read_multirun
 
 log = logging.getLogger(__name__)
-
-
-@dataclass
-class Report:
-    """What :func:`build_report` wrote."""
-
-    markdown: Path
-    csvs: list[Path] = field(default_factory=list)
-    plots: list[Path] = field(default_factory=list)
-    run: Multirun | None = None
-    tables: dict[str, list[T.Table]] = field(default_factory=dict)
-    html: Path | None = None
-
-
-def _safe(name: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name).strip("_") or "job"
-
-
-def _rel(path: Path, start: Path) -> str:
-    try:
-        return Path(os.path.relpath(path, start)).as_posix()
-    except ValueError:  # another drive (Windows)
-        return path.as_posix()
 
 
 def _curves(groups: dict[str, list[T.Table]]):
@@ -67,16 +42,6 @@ def _curves(groups: dict[str, list[T.Table]]):
     return curves
 
 
-def _job_labels(groups: dict[str, list[T.Table]]) -> dict[int, str]:
-    labels: dict[int, str] = {}
-    for tables in groups.values():
-        for table in tables:
-            for row in table.rows:
-                if row.job is not None:
-                    labels.setdefault(id(row.job), row.label)
-    return labels
-
-
 def make_plots(out: Path, run: Multirun, groups: dict[str, list[T.Table]]) -> tuple[list[Path], list[str]]:
     """Write the PNGs; returns their paths and the Markdown lines that show them."""
     from upright.report import plots
@@ -90,10 +55,10 @@ def make_plots(out: Path, run: Multirun, groups: dict[str, list[T.Table]]) -> tu
         "Accuracy vs threshold, every job (curves from `predictions_test.csv`, else the `acc@K` points of "
         "metrics.json; crosses: the paper's row). A job compared on the ±60° subset is drawn on that subset.",
         "",
-        f"![accuracy vs threshold]({_rel(accuracy, out)})",
+        f"![accuracy vs threshold]({relative_path(accuracy, out)})",
         "",
     ]
-    labels = _job_labels(groups)
+    labels = job_labels(groups)
     boxes = [j for j in run.jobs if j.status == OK and j.predictions is not None and len(j.predictions)]
     if boxes:
         lines += [
@@ -109,10 +74,11 @@ def make_plots(out: Path, run: Multirun, groups: dict[str, list[T.Table]]) -> tu
         label = labels.get(id(job), job.name)
         medians = plots.paper_medians(job)
         title = f"job {job.name}: {label} — {len(job.predictions)} test samples"  # type: ignore[arg-type]
-        path = plots.box_plot(out / f"box_{_safe(job.name)}.png", job.predictions, title,  # type: ignore[arg-type]
+        path = plots.box_plot(out / f"box_{safe_name(job.name)}.png", job.predictions, title,  # type: ignore[arg-type]
                               *(medians or (None, "")))  # fmt: skip
         paths.append(path)
-        lines += [f"**job {job.name} — {label}**", "", f"![error per tilt bin, job {job.name}]({_rel(path, out)})", ""]
+        image = f"![error per tilt bin, job {job.name}]({relative_path(path, out)})"
+        lines += [f"**job {job.name} — {label}**", "", image, ""]
     without = [j.name for j in run.jobs if j.status == OK and j.predictions is None]
     if without:
         lines += [f"No `predictions_test.csv` (no box plot) for job(s) {', '.join(without)}.", ""]
@@ -124,7 +90,7 @@ def _jobs_section(run: Multirun, out: Path, labels: dict[int, str]) -> list[str]
     for job in run.jobs:
         status = job.status if not job.reason else f"{job.status}: {job.reason}"
         overrides = " ".join(f"`{k}={v}`" for k, v in job.overrides.items())
-        where = f"[{_rel(job.path, out)}]({_rel(job.path, out)})" if job.path else "—"
+        where = f"[{relative_path(job.path, out)}]({relative_path(job.path, out)})" if job.path else "—"
         name = job.name if job.path else "—"
         lines.append(f"| {name} | {T.escape(labels.get(id(job), ''))} | {overrides} | {status} | {where} |")
     return lines + [""]
@@ -155,7 +121,7 @@ def build_report(multirun_dir: str | Path, out: str | Path | None = None, plots:
         "",
     ]
     for group, tables in groups.items():
-        csv_path = T.write_csv(out / f"{_safe(group)}.csv", tables)
+        csv_path = T.write_csv(out / f"{safe_name(group)}.csv", tables)
         report.csvs.append(csv_path)
         for i, table in enumerate(tables):
             lines.append(T.to_markdown(table, level=2 if i == 0 else 3))
@@ -169,9 +135,9 @@ def build_report(multirun_dir: str | Path, out: str | Path | None = None, plots:
             paths = []
         report.plots.extend(paths)
         lines += plot_lines
-    lines += _jobs_section(run, out, _job_labels(groups))
+    lines += _jobs_section(run, out, job_labels(groups))
     report.markdown.write_text("\n".join(lines))
-    from upright.report.html import write_html  # it imports this module
+    from upright.report.html import write_html  # matplotlib, on demand
 
     report.html = write_html(report, out, generated=now, curves=plots)
     return report

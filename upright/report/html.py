@@ -20,13 +20,10 @@ from collections import Counter
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from upright.report import tables as T
+from upright.report.common import Report, job_labels, relative_path, safe_name
 from upright.report.jobs import FAILED, MISSING, OK, Job, Multirun
-
-if TYPE_CHECKING:
-    from upright.report.cli import Report
 
 #: Metrics of the per-job table: (metrics.json key, header, format kind of :data:`tables.FORMATS`).
 JOB_METRICS: tuple[tuple[str, str, str], ...] = (
@@ -85,9 +82,7 @@ def inline_markdown(text: str) -> str:
 
 def href(path: Path, start: Path) -> str:
     """A relative, URL-quoted link from the directory ``start`` to ``path`` (a directory gets a trailing ``/``)."""
-    from upright.report.cli import _rel
-
-    rel = _rel(path, start)
+    rel = relative_path(path, start)
     if path.is_dir() and not rel.endswith("/"):
         rel += "/"
     return esc(urllib.parse.quote(rel))
@@ -293,9 +288,9 @@ def training_figure(jobs: Sequence[Job], labels: dict[int, str], histories: dict
     drawn = [j for j in jobs if id(j) in histories and any(histories[id(j)].series.get(k) for k in keys)]
     if not keys or not drawn:
         return None
-    from upright.report.plots import _pyplot
+    from upright.report.plots import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(keys), figsize=(4.2 * len(keys) + 1.0, 3.4), dpi=100, squeeze=False)
     cmap = plt.get_cmap("tab10" if len(drawn) <= 10 else "tab20")
     for i, job in enumerate(drawn):
@@ -334,9 +329,7 @@ def _figure(data: bytes, alt: str, caption: str) -> str:
 
 def plots_html(plots: Sequence[Path], run: Multirun, labels: dict[int, str]) -> str:
     """The report's PNGs, embedded, with the captions of the Markdown report."""
-    from upright.report.cli import _safe
-
-    by_file = {f"box_{_safe(j.name)}.png": j for j in run.jobs}
+    by_file = {f"box_{safe_name(j.name)}.png": j for j in run.jobs}
     parts = []
     for path in plots:
         try:
@@ -364,11 +357,9 @@ def plots_html(plots: Sequence[Path], run: Multirun, labels: dict[int, str]) -> 
 # -- page --------------------------------------------------------------------------------------------------
 def render(report: Report, out: Path, generated: str = "", curves: bool = True) -> str:
     """The page's HTML text."""
-    from upright.report.cli import _job_labels, _safe
-
     run = report.run
     assert run is not None, "render() needs the Report of build_report"
-    labels = _job_labels(report.tables)
+    labels = job_labels(report.tables)
     anchors = {id(j): f"job-{re.sub(r'[^A-Za-z0-9_-]+', '_', j.name)}-{i}" for i, j in enumerate(run.jobs)}
     histories = {id(j): read_history(metrics_csvs(j.path)) for j in run.jobs if j.path is not None}
     counts = Counter(j.status for j in run.jobs)
@@ -394,7 +385,7 @@ def render(report: Report, out: Path, generated: str = "", curves: bool = True) 
     for group, tables in report.tables.items():
         for i, table in enumerate(tables):
             body.append(table_html(table, level=3 if i else 2, anchors=anchors))
-        csv_path = out / f"{_safe(group)}.csv"
+        csv_path = out / f"{safe_name(group)}.csv"
         if csv_path in report.csvs and csv_path.is_file():
             body.append(f'<p class="note">CSV: <a href="{href(csv_path, out)}">{esc(csv_path.name)}</a></p>')
     body.append('<h2 id="plots">Plots</h2>')

@@ -17,7 +17,7 @@ BIN_EDGES: tuple[float, ...] = tuple(float(e) for e in range(0, 91, 10))
 CURVE_MAX = 12.0
 
 
-def _pyplot():
+def pyplot():
     import matplotlib
 
     matplotlib.use("Agg", force=True)
@@ -54,7 +54,7 @@ def paper_medians(job: Job) -> tuple[tuple[float, ...], str] | None:
 def box_plot(path: Path, predictions: Predictions, title: str, medians: tuple[float, ...] | None = None,
              medians_label: str = "") -> Path:  # fmt: skip
     """Box plot of the combined error per 10° tilt bin (log scale), with the sample count of every bin."""
-    plt = _pyplot()
+    plt = pyplot()
     bins = tilt_bins(predictions.gt)
     data = [np.maximum(predictions.angle_error[idx], 1e-3) for idx in bins]
     labels = [f"{int(lo)}–{int(hi)}" for lo, hi in zip(BIN_EDGES[:-1], BIN_EDGES[1:], strict=True)]
@@ -104,7 +104,7 @@ def accuracy_plot(path: Path, curves: Sequence[Curve], title: str = "") -> Path:
     Jobs with ``predictions_test.csv`` get continuous curves; the others their ``acc@K`` points from
     metrics.json. Published accuracies of the job's paper row are drawn as crosses of the same colour.
     """
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(12, 5), dpi=100, sharey=True)
     thresholds = np.linspace(0.0, CURVE_MAX, 241)
     cmap = plt.get_cmap("tab10" if len(curves) <= 10 else "tab20")
