@@ -9,8 +9,8 @@ import torch
 from test_predict import trained_checkpoint
 
 from upright.api import load_checkpoint
-from upright.export import AnglePath, FullModel, example_inputs, export, run_exported
 from upright.cli.main import main
+from upright.export import AnglePath, FullModel, example_inputs, export, run_exported
 
 ANGLE_TOL_DEG = 1e-3
 

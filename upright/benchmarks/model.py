@@ -55,7 +55,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", type=Path, default=None, metavar="PATH", help="also write the results here")
 
 
-def latency_ms(model: torch.nn.Module, args: tuple, device: torch.device, dtype: str, warmup: int, repeats: int) -> float:
+def latency_ms(
+    model: torch.nn.Module, args: tuple, device: torch.device, dtype: str, warmup: int, repeats: int
+) -> float:
     """Median latency in ms of ``model(*args)``."""
     autocast = torch.autocast(device.type, dtype=torch.bfloat16, enabled=dtype == "bf16")
     cuda = device.type == "cuda"
