@@ -8,9 +8,9 @@ import json
 import numpy as np
 
 from upright.benchmarks import calibrate
-from upright.benchmarks.real import calibration_from_records, network_row, per_sample_records
+from upright.benchmarks.real import per_sample_records
 from upright.methods.base import Estimate
-from upright.methods.calibration import Calibration
+from upright.methods.calibration import Calibration, calibration_from_records, network_row
 
 
 def _records(row: str, seed: int, n: int = 40) -> list[dict]:

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 import torch
 
-from upright.classical import VPConfig, estimate_up, extract_segments, refine_with_prior
+from upright.classical import VPConfig, estimate_up, extract_segments
 from upright.classical.lines import erp_gray, lift_face_points
 from upright.geometry import cube_face_directions, tilt, up_vector
+from upright.methods import refine_with_prior
 from upright.metrics.functional import up_vector_error
 from upright.synthetic import render
 
@@ -114,14 +115,14 @@ def test_hybrid_improves_a_noisy_prior_with_evidence_and_keeps_it_without() -> N
 
 def test_weak_evidence_refines_the_prior_only_within_two_sigma() -> None:
     from upright.classical.lines import Segments
-    from upright.classical.vp import _Candidate, choose_with_prior
+    from upright.classical.vp import Candidate, choose_with_prior
 
     none = Segments(*(np.zeros((0, 3)),) * 3, np.zeros(0), np.zeros(0, int))
     prior = np.array([0.0, 0.0, 1.0])
 
     def answer(angle_deg: float, strength: float, **config: float) -> float | None:
         v = np.array([math.sin(math.radians(angle_deg)), 0.0, math.cos(math.radians(angle_deg))])
-        sky = _Candidate(v, "skyline", support=3.0, count=20, quality=strength)
+        sky = Candidate(v, "skyline", support=3.0, count=20, quality=strength)
         result = choose_with_prior(none, prior, 3.0, 45.0, VPConfig(**config), [sky])
         return None if result.fallback else math.degrees(math.acos(min(1.0, float(result.up @ prior))))
 

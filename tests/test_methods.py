@@ -11,7 +11,7 @@ import pytest
 import torch
 from torch import nn
 
-from upright.classical import VPConfig, estimate_up, refine_with_prior
+from upright.classical import VPConfig, estimate_up
 from upright.geometry import erp_directions, tilt, up_vector, up_vector_to_angles
 from upright.methods import (
     Calibration,
@@ -22,6 +22,7 @@ from upright.methods import (
     NetworkMethod,
     build_method,
     method_config,
+    refine_with_prior,
 )
 from upright.methods.calibration import Curve, fit_curve, isotonic
 from upright.methods.network import _apply_copy, copy_rotations, robust_mean

@@ -7,7 +7,7 @@ Cross-validation gives every trainable panorama an answer from a network that ne
     upright benchmark calibrate fold0.jsonl fold1.jsonl fold2.jsonl --out real_lite0.calibration.json
 
 The curves (:mod:`upright.methods.calibration`) are fitted on the pooled ``default`` rows and the ``network``
-rows with the default's switches (:func:`upright.benchmarks.real.calibration_rows`), so the confidence of the
+rows with the default's switches (:func:`upright.methods.calibration.calibration_rows`), so the confidence of the
 model trained on every panorama is read off answers that were all out of sample. A file without the raw scores
 (written before they were recorded) is refused.
 """
@@ -19,7 +19,8 @@ import sys
 from pathlib import Path
 
 from upright.benchmarks.compare import read_per_sample
-from upright.benchmarks.real import calibration_from_records, calibration_rows, save_calibration
+from upright.benchmarks.real import save_calibration
+from upright.methods.calibration import calibration_from_records, calibration_rows
 
 __all__ = ["add_arguments", "run"]
 

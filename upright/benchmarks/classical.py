@@ -4,8 +4,11 @@ Real photos: the ``--split`` (default ``dev``) of ``--root`` (``SPLITS.md`` ther
 ±K (K in ``--ranges``) by ``TiltSampler(K, K, seed=--seed)``; indoor/outdoor from the in/out column of
 ``SOURCES.md``. Synthetic: ``--synthetic-count`` scenes per kind (indoor, outdoor, sparse). Reported per
 group and range: coverage (fraction answered) and, over the answered samples, acc@1/2/5/12 and the median of
-``paper_angle_error`` and ``up_vector_error`` (docs/conventions.md §6). The hybrid (:func:`refine_with_prior`) is scored
-against its prior, truth + N(0, ``--prior-noise``°) per angle. Seconds per panorama are measured at
+``paper_angle_error`` and ``up_vector_error`` (docs/conventions.md §6). The hybrid is the shipped one
+(:class:`upright.methods.HybridMethod` with the settings of ``upright/conf/method/hybrid.yaml``, through its
+functional form :func:`upright.methods.refine_with_prior`), its network prior replaced by truth +
+N(0, ``--prior-noise``°) per angle with expected error ``--prior-sigma`` and confidence ``--prior-confidence``
+(the zenith rule acts only on a prior under 0.5); it is scored against that prior. Seconds per panorama are measured at
 ``--height``×2·``--height`` on one thread (``torch.set_num_threads(1)``, ``cv2.setNumThreads(1)``).
 
 Only the split named is loaded; use ``dev`` while developing (never tune on a holdout split).
@@ -24,10 +27,11 @@ import numpy as np
 import torch
 
 from upright.benchmarks.common import print_table, save_json
-from upright.classical import VPConfig, estimate_up, refine_with_prior
+from upright.classical import VPConfig, estimate_up
 from upright.data import TiltSampler, load_panorama
 from upright.data.datasets import read_split
 from upright.geometry import tilt
+from upright.methods import method_config, refine_with_prior
 from upright.metrics.functional import paper_angle_error, threshold_accuracy, up_vector_error
 from upright.synthetic import render
 
@@ -43,14 +47,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--synthetic-count", type=int, default=10, help="synthetic scenes per kind (0: skip)")
     parser.add_argument("--prior-noise", type=float, default=3.0, help="hybrid prior noise σ, degrees")
     parser.add_argument("--prior-sigma", type=float, default=5.0, help="hybrid: the prior's expected error, degrees")
+    parser.add_argument(
+        "--prior-confidence", type=float, default=1.0, help="hybrid: the prior's confidence (under 0.5: zenith rule)"
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the tilts and the prior noise")
     parser.add_argument("--json", default=None, help="also save the numbers here")
 
 
-def _defaults() -> argparse.Namespace:
+def default_arguments() -> argparse.Namespace:
+    """The arguments of `upright benchmark classical` with every default (to set some and call :func:`run`)."""
     parser = argparse.ArgumentParser()
     add_arguments(parser)
     return parser.parse_args([])
+
+
+def hybrid_options() -> dict[str, Any]:
+    """The shipped hybrid's settings (``upright/conf/method/hybrid.yaml`` without its network prior), as
+    :func:`upright.methods.refine_with_prior` takes them."""
+    options = {k: v for k, v in method_config("hybrid").items() if k not in ("_target_", "prior")}
+    options["config"] = VPConfig(**dict(options.pop("vp", None) or {}))
+    return options
 
 
 def indoor_outdoor(sources: Path) -> dict[str, str]:
@@ -89,13 +105,21 @@ def _score(samples: list[dict[str, Any]], key: str) -> dict[str, float]:
     return out
 
 
-def _evaluate(image: np.ndarray, gt: tuple[float, float], rng: np.random.Generator, args: argparse.Namespace) -> dict:
+def _evaluate(
+    image: np.ndarray,
+    gt: tuple[float, float],
+    rng: np.random.Generator,
+    args: argparse.Namespace,
+    hybrid_settings: dict[str, Any],
+) -> dict:
     tilted = _tilted(image, *gt)
     t0 = time.perf_counter()
     result = estimate_up(tilted, config=VPConfig())
     seconds = time.perf_counter() - t0
     prior = (gt[0] + rng.normal(0.0, args.prior_noise), gt[1] + rng.normal(0.0, args.prior_noise))
-    hybrid = refine_with_prior(tilted, *prior, prior_sigma_deg=args.prior_sigma)
+    hybrid = refine_with_prior(
+        tilted, *prior, prior_sigma_deg=args.prior_sigma, prior_confidence=args.prior_confidence, **hybrid_settings
+    )
     return {
         "gt": gt,
         "vp": None if result is None else (result.pitch, result.roll),
@@ -129,7 +153,8 @@ def run(args: argparse.Namespace | None = None) -> dict:
     Keys of the groups are ``"<group>@±<K>"`` with ``{"vp": metrics, "prior": metrics, "hybrid": metrics}``,
     metrics as :func:`_score` (coverage, ``angle/acc@K``, ``angle/median``, ``up/median``).
     """
-    args = args or _defaults()
+    args = args or default_arguments()
+    hybrid_settings = hybrid_options()
     ranges = [int(float(k)) for k in str(args.ranges).split(",") if k.strip()]
     threads = torch.get_num_threads(), cv2.getNumThreads()
     torch.set_num_threads(1)
@@ -150,7 +175,7 @@ def run(args: argparse.Namespace | None = None) -> dict:
                     files = sorted(root.glob(f"{name}.*"))
                     if not files:
                         raise FileNotFoundError(f"{root}: split '{args.split}' names {name}, no such file")
-                    sample = _evaluate(load_panorama(files[0], args.height), sampler(index), rng, args)
+                    sample = _evaluate(load_panorama(files[0], args.height), sampler(index), rng, args, hybrid_settings)
                     seconds.append(sample["seconds"])
                     for group in ("all", kinds.get(name, "unknown")):
                         groups.setdefault((group, k), []).append(sample)
@@ -165,7 +190,7 @@ def run(args: argparse.Namespace | None = None) -> dict:
                 for kind in SYNTHETIC_KINDS:
                     for index in range(args.synthetic_count):
                         image = render(index, seed=args.seed, height=args.height, kind=kind)
-                        sample = _evaluate(image, sampler(index), rng, args)
+                        sample = _evaluate(image, sampler(index), rng, args, hybrid_settings)
                         seconds.append(sample["seconds"])
                         groups.setdefault((kind, k), []).append(sample)
             rows, result["synthetic"] = _rows(groups)

@@ -43,8 +43,8 @@ from upright.data.datasets import read_split
 from upright.data.io import cross_validation_files, expand_roots, find_images
 from upright.geometry import tilt, up_vector
 from upright.methods import Calibration, build_method, method_config
-from upright.methods.calibration import fit_curve
-from upright.methods.network import INITIAL_SOURCE, READOUTS
+from upright.methods.calibration import calibration_from_records
+from upright.methods.network import READOUTS
 
 DEFAULT_ROWS = "network:e1r0,network:e8r0,network:e1r1,network:e8r1,vp,hybrid:e1r0,default"
 CONFIDENCE_BINS = (0.0, 0.5, 0.7, 0.8, 0.9, 1.0)
@@ -310,39 +310,6 @@ def write_per_sample(path: str | Path, samples: list[dict[str, Any]], rows: dict
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     Path(path).write_text("\n".join(lines) + "\n")
     print(f"saved {path} ({len(lines)} answers)")
-
-
-def network_row() -> str:
-    """The ``network`` row with the default's switches (``network:e<ensemble>r<refine_steps>`` of the prior in
-    ``upright/conf/method/hybrid.yaml``): the row whose answers the ``network`` curve is fitted on."""
-    prior = method_config("hybrid")["prior"]
-    return f"network:e{int(prior['ensemble'])}r{int(prior['refine_steps'])}"
-
-
-def calibration_rows() -> tuple[str, str]:
-    """The rows whose answers a calibration is fitted on: the default and :func:`network_row`."""
-    return "default", network_row()
-
-
-def calibration_from_records(records: list[dict[str, Any]], description: str) -> Calibration:
-    """One curve per source from per-sample records (:func:`per_sample_records`) of the default row and the network
-    row with the default's switches (:func:`calibration_rows`); a refining network's unrefined answers get a curve
-    of their own, ``network_initial`` (score: the negative spread of the first pass), since a refinement network's
-    spread says something else. Declined answers and answers without a score are left out."""
-    rows = calibration_rows()
-    by_source: dict[str, tuple[list[float], list[float]]] = defaultdict(lambda: ([], []))
-    for record in records:
-        if record["row"] not in rows or record.get("pitch") is None or record.get("score") is None:
-            continue
-        scores, errs = by_source[record["source"]]
-        scores.append(float(record["score"]))
-        errs.append(float(record["error_deg"]))
-        if record["row"] == rows[1] and record.get("initial_score") is not None:
-            if record.get("initial_error_deg") is not None:
-                scores, errs = by_source[INITIAL_SOURCE]
-                scores.append(float(record["initial_score"]))
-                errs.append(float(record["initial_error_deg"]))
-    return Calibration({source: fit_curve(s, e) for source, (s, e) in by_source.items()}, description)
 
 
 def save_calibration(calibration: Calibration, path: str | Path) -> dict:

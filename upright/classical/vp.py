@@ -33,7 +33,8 @@ Known limit: beyond 45° of total tilt the vertical/horizontal choice rests on t
 fails on scenes without a bright top (then usually with a ~90° error); inside ±30° (|p|, |r| ≤ 30) the
 zenith rule is exact.
 
-:func:`refine_with_prior` (hybrid): every candidate vertical of the global line evidence (Manhattan axes,
+:func:`choose_with_prior` (the core of the hybrid, :class:`upright.methods.HybridMethod`, whose functional form is
+:func:`upright.methods.refine_with_prior`): every candidate vertical of the global line evidence (Manhattan axes,
 further vanishing directions, the horizon, the best direction near the prior), oriented and picked by a prior
 (e.g. a network's estimate) within an acceptance radius set by the prior's expected error; it falls back to
 the prior (``fallback=True``) only when no candidate near it has enough evidence.
@@ -50,15 +51,17 @@ import torch
 from torch import Tensor
 
 from upright.classical.lines import Segments, erp_gray, extract_segments
-from upright.geometry import erp_directions, up_vector, up_vector_to_angles
+from upright.geometry import erp_directions, up_vector_to_angles
 
 __all__ = [
+    "Candidate",
     "VPConfig",
     "VPResult",
     "choose_with_prior",
+    "estimate_from_segments",
     "estimate_up",
     "line_candidates",
-    "refine_with_prior",
+    "prepare_segments",
     "vertical_evidence",
 ]
 
@@ -87,7 +90,7 @@ class VPConfig:
         min_horizon_coverage: least fraction of the horizon circle covered by its segments for a candidate.
         min_confidence: answers under this confidence are declined (``None``).
         prior_min_inliers, prior_min_support, prior_min_spread, prior_min_horizon_coverage: the lower bars of
-            the hybrid (:func:`refine_with_prior`): a candidate that a prior already points at needs less
+            the hybrid (:func:`choose_with_prior`): a candidate that a prior already points at needs less
             evidence than one chosen from scratch.
         prior_weak_strength, prior_weak_sigmas: in the hybrid, a candidate weaker than ``prior_weak_strength``
             (line strength and frame support both under it) answers only within ``prior_weak_sigmas``·σ of the
@@ -133,7 +136,7 @@ class VPResult:
         inliers: number of segments supporting the vertical direction.
         segments: number of segments detected.
         support: inlier length of the vertical direction, radians of arc.
-        fallback: True when :func:`refine_with_prior` returned the prior unchanged.
+        fallback: True when the hybrid (:func:`choose_with_prior`) kept the prior unchanged.
         axes: ``k×3`` the chosen vertical (row 0) and the other Manhattan axes found.
         source: the evidence of the answer: ``"manhattan"`` (vertical lines), ``"horizon"`` (one great circle
             holding many segments) or ``"prior"`` (hybrid fallback).
@@ -261,7 +264,7 @@ def _small(gray: np.ndarray, height: int = 64) -> np.ndarray:
 
 
 @dataclass
-class _Candidate:
+class Candidate:
     """A candidate vertical direction with its evidence."""
 
     v: np.ndarray
@@ -272,7 +275,7 @@ class _Candidate:
     score: float = 0.0
 
 
-def _horizon(segs: Segments, config: VPConfig, rng: np.random.Generator) -> _Candidate | None:
+def _horizon(segs: Segments, config: VPConfig, rng: np.random.Generator) -> Candidate | None:
     """The great circle holding the most segment length, as a candidate up direction (its normal)."""
     normals, weights = segs.normals, segs.lengths
     cos_thr = math.cos(math.radians(config.horizon_deg))
@@ -297,10 +300,10 @@ def _horizon(segs: Segments, config: VPConfig, rng: np.random.Generator) -> _Can
     for start, d in zip(phi_a, delta, strict=True):
         t = start + np.linspace(0.0, 1.0, max(2, int(abs(d) / math.radians(2.5)) + 2)) * d
         bins[((t + math.pi) / (2 * math.pi) * 72).astype(int) % 72] = True
-    return _Candidate(h, "horizon", float(weights[mask].sum()), int(mask.sum()), float(bins.mean()))
+    return Candidate(h, "horizon", float(weights[mask].sum()), int(mask.sum()), float(bins.mean()))
 
 
-def _choose_vertical(candidates: list[_Candidate], small: np.ndarray, config: VPConfig) -> tuple[_Candidate, float]:
+def _choose_vertical(candidates: list[Candidate], small: np.ndarray, config: VPConfig) -> tuple[Candidate, float]:
     """The vertical among valid candidates and the margin of its score over the runner-up.
 
     Score: |v_z| (nearness to the camera's zenith/nadir) + ``brightness_weight`` × |polar-cap contrast|.
@@ -346,13 +349,15 @@ def _to_result(
     )
 
 
-def _segments(erp: np.ndarray | Tensor, config: VPConfig) -> tuple[np.ndarray, Segments]:
+def prepare_segments(erp: np.ndarray | Tensor, config: VPConfig) -> tuple[np.ndarray, Segments]:
+    """(the small grey image the brightness cue reads, the line segments) of a panorama: what
+    :func:`estimate_from_segments` and :func:`choose_with_prior` take, extracted once per image."""
     gray = erp_gray(erp, config.height)
     segs = extract_segments(gray, face=config.face, min_length=config.min_length, detector=config.detector)
     return _small(gray), segs
 
 
-def _confidence(candidate: _Candidate, margin: float, config: VPConfig) -> float:
+def _confidence(candidate: Candidate, margin: float, config: VPConfig) -> float:
     """support term × conditioning term × margin term, each in [0, 1] (a skyline: its own strength)."""
     if candidate.source == "skyline":
         return float(candidate.quality)
@@ -376,19 +381,20 @@ def estimate_up(erp: np.ndarray | Tensor, *, config: VPConfig | None = None) -> 
         :class:`VPResult` with pitch, roll (degrees, docs/conventions.md §1) or ``None`` (declined).
     """
     config = config or VPConfig()
-    small, segs = _segments(erp, config)
-    return _estimate_from_segments(small, segs, config)
+    small, segs = prepare_segments(erp, config)
+    return estimate_from_segments(small, segs, config)
 
 
-def _estimate_from_segments(small: np.ndarray, segs: Segments, config: VPConfig) -> VPResult | None:
+def estimate_from_segments(small: np.ndarray, segs: Segments, config: VPConfig) -> VPResult | None:
+    """:func:`estimate_up` on segments already extracted (:func:`prepare_segments`)."""
     if len(segs) < max(2, config.min_inliers):
         return None
     rng = np.random.default_rng(config.seed)
     sin_thr = math.sin(math.radians(config.inlier_deg))
-    candidates: list[_Candidate] = []
+    candidates: list[Candidate] = []
     for axis in _manhattan_frame(segs.normals, segs.lengths, config, rng):
         v, mask, spread = _refine(segs.normals, segs.lengths, axis, sin_thr, config.refine_iterations)
-        candidates.append(_Candidate(v, "manhattan", float(segs.lengths[mask].sum()), int(mask.sum()), spread))
+        candidates.append(Candidate(v, "manhattan", float(segs.lengths[mask].sum()), int(mask.sum()), spread))
     if config.horizon:
         horizon = _horizon(segs, config, rng)
         if horizon is not None and horizon.quality >= config.min_horizon_coverage:
@@ -412,49 +418,6 @@ def _estimate_from_segments(small: np.ndarray, segs: Segments, config: VPConfig)
     )
 
 
-def refine_with_prior(
-    erp: np.ndarray | Tensor,
-    prior_pitch: float,
-    prior_roll: float,
-    *,
-    prior_sigma_deg: float = 10.0,
-    max_radius_deg: float = 45.0,
-    config: VPConfig | None = None,
-) -> VPResult:
-    """Hybrid estimate: the vertical direction of the GLOBAL line evidence that the prior (e.g. a network's
-    pitch, roll) picks out.
-
-    Every candidate vertical over the whole panorama (:func:`line_candidates`: Manhattan axes, further
-    vanishing directions, the horizon's normal, and the best direction near the prior) is oriented by the
-    prior (the sign closer to it, never by the sign of its z component) and may answer when it lies within
-    the acceptance radius ``clip(3·prior_sigma_deg, 10°, max_radius_deg)`` of the prior: the wrong Manhattan
-    axes lie 90° from the vertical, so a prior within ~45° tells them apart, and a sure prior (small σ)
-    narrows the radius so that weak, stray directions cannot pull it away. Among the candidates with enough
-    evidence (the ``prior_min_*`` thresholds of :class:`VPConfig`) the one with the largest
-    ``(strength + frame) × exp(−θ²/2s²)`` wins (θ its angle to the prior, s = 1.5·max(σ, 5°), ``frame`` the
-    strength of the pair of orthogonal candidates orthogonal to it, or half that of a single one: a vertical
-    has two horizontal Manhattan axes, a stray direction of a few clutter lines at most one), polished by the
-    frame's cross product. An axis of a strong, complete Manhattan frame may answer anywhere within
-    ``max_radius_deg`` (its other axes are 90° away), so that a network that is wrong but sure is corrected.
-    Only when no candidate qualifies is the prior returned, with ``fallback=True``, ``source="prior"`` and
-    confidence 0.
-
-    Args:
-        erp: the tilted panorama (see :func:`estimate_up`).
-        prior_pitch, prior_roll: the prior, degrees.
-        prior_sigma_deg: the prior's expected error, degrees (a calibrated network gives one per image).
-        max_radius_deg: the largest acceptance radius, degrees.
-        config: estimator settings.
-    """
-    config = config or VPConfig()
-    _, segs = _segments(erp, config)
-    u0 = up_vector(float(prior_pitch), float(prior_roll)).double().numpy()
-    result = choose_with_prior(segs, u0, prior_sigma_deg, max_radius_deg, config)
-    if result.fallback:  # the prior exactly as given
-        result.pitch, result.roll = float(prior_pitch), float(prior_roll)
-    return result
-
-
 def _fallback(u0: np.ndarray, segments: int) -> VPResult:
     pitch, roll = up_vector_to_angles(torch.as_tensor(u0, dtype=torch.float64)).tolist()
     return VPResult(
@@ -469,12 +432,12 @@ def _fallback(u0: np.ndarray, segments: int) -> VPResult:
     )
 
 
-def _vanishing_directions(segs: Segments, config: VPConfig, rng: np.random.Generator, count: int) -> list[_Candidate]:
+def _vanishing_directions(segs: Segments, config: VPConfig, rng: np.random.Generator, count: int) -> list[Candidate]:
     """Up to ``count`` distinct vanishing directions by sequential RANSAC: find the best-supported direction,
     refine it by least squares, remove its inliers, repeat."""
     sin_thr = math.sin(math.radians(config.inlier_deg))
     remaining = np.ones(len(segs), bool)
-    found: list[_Candidate] = []
+    found: list[Candidate] = []
     for _ in range(count):
         idx = np.flatnonzero(remaining)
         if idx.size < max(2, config.min_inliers):
@@ -486,12 +449,12 @@ def _vanishing_directions(segs: Segments, config: VPConfig, rng: np.random.Gener
         v, mask, spread = _refine(segs.normals, segs.lengths, v, sin_thr, config.refine_iterations)
         if not (mask & remaining).any():
             break
-        found.append(_Candidate(v, "manhattan", float(segs.lengths[mask].sum()), int(mask.sum()), spread))
+        found.append(Candidate(v, "manhattan", float(segs.lengths[mask].sum()), int(mask.sum()), spread))
         remaining &= ~mask
     return found
 
 
-def _near_prior(segs: Segments, u0: np.ndarray, radius_deg: float, config: VPConfig) -> _Candidate | None:
+def _near_prior(segs: Segments, u0: np.ndarray, radius_deg: float, config: VPConfig) -> Candidate | None:
     """The best-supported direction within ``radius_deg`` of u0 (pairs of segments whose great circles pass
     near it), refined by least squares: the vertical when its lines are too few to win globally."""
     sin_thr = math.sin(math.radians(config.inlier_deg))
@@ -504,10 +467,10 @@ def _near_prior(segs: Segments, u0: np.ndarray, radius_deg: float, config: VPCon
     hyps = np.concatenate([hyps[hyps @ u0 >= math.cos(math.radians(radius_deg))], u0[None]])
     v = hyps[int(np.argmax(_support(normals, weights, hyps, sin_thr)))]
     v, mask, spread = _refine(segs.normals, segs.lengths, v, sin_thr, config.refine_iterations)
-    return _Candidate(v, "manhattan", float(segs.lengths[mask].sum()), int(mask.sum()), spread)
+    return Candidate(v, "manhattan", float(segs.lengths[mask].sum()), int(mask.sum()), spread)
 
 
-def _horizon_near(segs: Segments, u0: np.ndarray, radius_deg: float, config: VPConfig) -> _Candidate | None:
+def _horizon_near(segs: Segments, u0: np.ndarray, radius_deg: float, config: VPConfig) -> Candidate | None:
     """The horizon among the segments that could lie on a great circle whose normal is within ``radius_deg``
     of u0 (a faint horizon that a stronger, unrelated circle would hide globally)."""
     near = np.abs(segs.normals @ u0) > math.cos(math.radians(radius_deg + config.horizon_deg))
@@ -519,17 +482,17 @@ def _horizon_near(segs: Segments, u0: np.ndarray, radius_deg: float, config: VPC
 
 def line_candidates(
     segs: Segments, config: VPConfig, *, prior: np.ndarray | None = None, radius_deg: float = 45.0
-) -> list[_Candidate]:
+) -> list[Candidate]:
     """Every candidate vertical direction of the global line evidence, distinct within 3°: the Manhattan
     frame's axes, further vanishing directions (sequential RANSAC), the horizon's normal (one great circle
     holding many segments) and, with a ``prior``, the best-supported direction within ``radius_deg`` of it."""
     rng = np.random.default_rng(config.seed)
     sin_thr = math.sin(math.radians(config.inlier_deg))
-    pool: list[_Candidate] = []
+    pool: list[Candidate] = []
     if len(segs) >= max(2, config.min_inliers):
         for axis in _manhattan_frame(segs.normals, segs.lengths, config, rng):
             v, mask, spread = _refine(segs.normals, segs.lengths, axis, sin_thr, config.refine_iterations)
-            pool.append(_Candidate(v, "manhattan", float(segs.lengths[mask].sum()), int(mask.sum()), spread))
+            pool.append(Candidate(v, "manhattan", float(segs.lengths[mask].sum()), int(mask.sum()), spread))
         pool.extend(_vanishing_directions(segs, config, rng, count=6))
         if config.horizon:
             horizon = _horizon(segs, config, rng)
@@ -542,14 +505,14 @@ def line_candidates(
             horizon = _horizon_near(segs, prior, radius_deg, config)
             if horizon is not None:
                 pool.append(horizon)
-    distinct: list[_Candidate] = []
+    distinct: list[Candidate] = []
     for c in sorted(pool, key=lambda c: c.support, reverse=True):
         if all(abs(float(c.v @ d.v)) < math.cos(math.radians(3.0)) for d in distinct):
             distinct.append(c)
     return distinct
 
 
-def _qualifies(c: _Candidate, config: VPConfig) -> bool:
+def _qualifies(c: Candidate, config: VPConfig) -> bool:
     """Enough evidence for a hybrid answer (the ``prior_min_*`` thresholds)."""
     if c.count < config.prior_min_inliers or c.support < config.prior_min_support:
         return False
@@ -561,7 +524,7 @@ def _qualifies(c: _Candidate, config: VPConfig) -> bool:
 
 
 def _frame_support(
-    v: np.ndarray, candidates: list[_Candidate], strengths: list[float], sin_orthogonal: float
+    v: np.ndarray, candidates: list[Candidate], strengths: list[float], sin_orthogonal: float
 ) -> tuple[float, tuple[np.ndarray, np.ndarray] | None]:
     """How well ``v`` completes a Manhattan frame: the weaker strength of the best pair of mutually orthogonal
     candidates both orthogonal to it (and that pair), else half the strength of the best single one."""
@@ -583,10 +546,27 @@ def choose_with_prior(
     prior_sigma_deg: float,
     max_radius_deg: float,
     config: VPConfig,
-    extra: list[_Candidate] | None = None,
+    extra: list[Candidate] | None = None,
 ) -> VPResult:
-    """The hybrid choice of :func:`refine_with_prior` on already extracted segments (u0: unit prior up);
-    ``extra``: further candidates (e.g. the sky/ground boundary of :mod:`upright.classical.skyline`)."""
+    """The hybrid's choice (:class:`upright.methods.HybridMethod`): the vertical direction of the GLOBAL line
+    evidence (already extracted segments) that the prior ``u0`` (a unit up vector, e.g. a network's) picks out.
+
+    Every candidate vertical over the whole panorama (:func:`line_candidates`: Manhattan axes, further
+    vanishing directions, the horizon's normal, and the best direction near the prior) is oriented by the
+    prior (the sign closer to it, never by the sign of its z component) and may answer when it lies within
+    the acceptance radius ``clip(3·prior_sigma_deg, 10°, max_radius_deg)`` of the prior: the wrong Manhattan
+    axes lie 90° from the vertical, so a prior within ~45° tells them apart, and a sure prior (small σ)
+    narrows the radius so that weak, stray directions cannot pull it away. Among the candidates with enough
+    evidence (the ``prior_min_*`` thresholds of :class:`VPConfig`) the one with the largest
+    ``(strength + frame) × exp(−θ²/2s²)`` wins (θ its angle to the prior, s = 1.5·max(σ, 5°), ``frame`` the
+    strength of the pair of orthogonal candidates orthogonal to it, or half that of a single one: a vertical
+    has two horizontal Manhattan axes, a stray direction of a few clutter lines at most one), polished by the
+    frame's cross product. An axis of a strong, complete Manhattan frame may answer anywhere within
+    ``max_radius_deg`` (its other axes are 90° away), so that a network that is wrong but sure is corrected.
+    Only when no candidate qualifies is the prior returned, with ``fallback=True``, ``source="prior"`` and
+    confidence 0.
+    ``extra``: further candidates (e.g. the sky/ground boundary of :mod:`upright.classical.skyline`).
+    """
     u0 = _unit(np.asarray(u0, dtype=np.float64))
     sigma = max(float(prior_sigma_deg), 0.5)
     radius = float(np.clip(3.0 * sigma, 10.0, max_radius_deg))
@@ -617,7 +597,7 @@ def choose_with_prior(
                 cross = _unit(np.cross(pair[0], pair[1]))
                 cross = cross if float(cross @ v) >= 0 else -cross
                 v = _unit(strength * v + frame * cross)
-            best, best_score = _Candidate(v, c.source, c.support, c.count, c.quality), score
+            best, best_score = Candidate(v, c.source, c.support, c.count, c.quality), score
     if best is None:
         return _fallback(u0, len(segs))
     confidence = _confidence(best, 1.0, config)
@@ -627,7 +607,7 @@ def choose_with_prior(
 def vertical_evidence(erp: np.ndarray | Tensor, *, config: VPConfig | None = None) -> Segments:
     """The lifted line segments the estimators use (for plots and debugging)."""
     config = config or VPConfig()
-    return _segments(erp, config)[1]
+    return prepare_segments(erp, config)[1]
 
 
 def with_overrides(config: VPConfig | None = None, **changes: object) -> VPConfig:

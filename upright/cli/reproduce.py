@@ -92,7 +92,8 @@ def parse_stage_overrides(values: list[str]) -> dict[str, list[str]]:
 def calibration_arguments(stage: Stage, out: Path, trainable: str, per_sample: Path) -> argparse.Namespace:
     """The ``upright benchmark real`` arguments that score the fold a cross-validation stage held out, with the
     shipped chain's refiner, into ``per_sample`` (``upright benchmark calibrate`` pools them)."""
-    from upright.benchmarks.real import calibration_rows, default_arguments
+    from upright.benchmarks.real import default_arguments
+    from upright.methods.calibration import calibration_rows
     from upright.weights import CALIBRATION_FOLDS, SHIPPED_REFINER
 
     if stage.fold is None:
@@ -112,8 +113,9 @@ def fit_out_of_fold(stages: list[Stage], out: Path, trainable: str) -> Path:
     """Fit the shipped prior's confidence curves on the out-of-fold answers of the cross-validation stages, twice
     (the network's curve sets the hybrid's σ, which the second pass sees); return the calibration file."""
     from upright.benchmarks.compare import read_per_sample
-    from upright.benchmarks.real import calibration_from_records, save_calibration
     from upright.benchmarks.real import run as benchmark
+    from upright.benchmarks.real import save_calibration
+    from upright.methods.calibration import calibration_from_records
     from upright.weights import SHIPPED, calibration_beside
 
     folds = [s for s in stages if s.fold is not None]

@@ -7,20 +7,31 @@ per source (``network``, ``manhattan``, ``horizon``, ``prior``). A curve is fitt
 (pool-adjacent-violators) of ``error ≤ 5°`` on the score over a labelled set — for the shipped model the
 seeded tilts of the real dev panoramas (``upright benchmark real --fit-calibration``) — and summarised by
 knots between which it is interpolated linearly; the median error per score bin gives ``sigma_deg``.
+
+:func:`calibration_from_records` fits the curves of the shipped default from per-sample answers (what
+``upright benchmark real --fit-calibration``, ``upright benchmark calibrate`` and ``upright reproduce-weights``
+run).
 """
 
 from __future__ import annotations
 
 import json
 import math
+from collections import defaultdict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from upright.methods.registry import method_config
+
 #: the error (degrees) whose probability the confidence is
 CONFIDENCE_THRESHOLD_DEG = 5.0
+
+#: the calibration curve of a refining network's unrefined answer (falls back to ``network`` where absent)
+INITIAL_SOURCE = "network_initial"
 
 
 def isotonic(values: Sequence[float], weights: Sequence[float] | None = None) -> np.ndarray:
@@ -133,3 +144,37 @@ class Calibration:
         path = Path(path)
         path.write_text(json.dumps(self.to_json(), indent=2))
         return path
+
+
+def network_row() -> str:
+    """The ``network`` row with the default's switches (``network:e<ensemble>r<refine_steps>`` of the prior in
+    ``upright/conf/method/hybrid.yaml``): the row whose answers the ``network`` curve is fitted on."""
+    prior = method_config("hybrid")["prior"]
+    return f"network:e{int(prior['ensemble'])}r{int(prior['refine_steps'])}"
+
+
+def calibration_rows() -> tuple[str, str]:
+    """The rows whose answers a calibration is fitted on: the default and :func:`network_row`."""
+    return "default", network_row()
+
+
+def calibration_from_records(records: list[dict[str, Any]], description: str) -> Calibration:
+    """One curve per source from per-sample records (``upright benchmark real --per-sample``: ``row``,
+    ``source``, ``score``, ``error_deg``, ``initial_score``, ``initial_error_deg``) of the default row and the network
+    row with the default's switches (:func:`calibration_rows`); a refining network's unrefined answers get a curve
+    of their own, ``network_initial`` (score: the negative spread of the first pass), since a refinement network's
+    spread says something else. Declined answers and answers without a score are left out."""
+    rows = calibration_rows()
+    by_source: dict[str, tuple[list[float], list[float]]] = defaultdict(lambda: ([], []))
+    for record in records:
+        if record["row"] not in rows or record.get("pitch") is None or record.get("score") is None:
+            continue
+        scores, errs = by_source[record["source"]]
+        scores.append(float(record["score"]))
+        errs.append(float(record["error_deg"]))
+        if record["row"] == rows[1] and record.get("initial_score") is not None:
+            if record.get("initial_error_deg") is not None:
+                scores, errs = by_source[INITIAL_SOURCE]
+                scores.append(float(record["initial_score"]))
+                errs.append(float(record["initial_error_deg"]))
+    return Calibration({source: fit_curve(s, e) for source, (s, e) in by_source.items()}, description)

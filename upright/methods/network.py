@@ -42,13 +42,10 @@ from upright.geometry import (
     up_vector_to_angles,
 )
 from upright.methods.base import Estimate, Method
-from upright.methods.calibration import Calibration
+from upright.methods.calibration import INITIAL_SOURCE, Calibration
 from upright.models.checkpoint import load_checkpoint, resolve_device
 
 __all__ = ["INITIAL_SOURCE", "READOUTS", "NetworkMethod", "copy_rotations", "robust_mean", "angles_from_lut"]
-
-#: the calibration curve of a refining network's unrefined answer (falls back to ``network`` where absent)
-INITIAL_SOURCE = "network_initial"
 
 #: where a network's up vector can be read (``NetworkMethod(readout=…)``, ``--readout``)
 READOUTS = ("auto", "angle", "field", "lut")

@@ -1,4 +1,8 @@
-"""The training-free line method and the hybrid (a prior method's answer settled by the global line evidence)."""
+"""The training-free line method and the hybrid (a prior method's answer settled by the global line evidence).
+
+:class:`HybridMethod` is the one hybrid; :func:`refine_with_prior` is its functional form for one panorama and a
+given prior (pitch, roll, expected error), which ``upright benchmark classical`` scores.
+"""
 
 from __future__ import annotations
 
@@ -8,13 +12,21 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
+from torch import Tensor
 
 from upright.classical.skyline import SkylineConfig, skyline_up
-from upright.classical.vp import VPConfig, _Candidate, _estimate_from_segments, _segments, choose_with_prior
+from upright.classical.vp import (
+    Candidate,
+    VPConfig,
+    VPResult,
+    choose_with_prior,
+    estimate_from_segments,
+    prepare_segments,
+)
 from upright.methods.base import Estimate, Method
 from upright.methods.calibration import Calibration
 
-__all__ = ["HybridMethod", "LineMethod"]
+__all__ = ["GivenPrior", "HybridMethod", "LineMethod", "refine_with_prior"]
 
 
 def _config(vp: VPConfig | Mapping[str, Any] | None) -> VPConfig:
@@ -39,8 +51,8 @@ class LineMethod(Method):
     def estimate(self, images: Sequence[np.ndarray]) -> list[Estimate]:
         out = []
         for image in images:
-            small, segs = _segments(image, self.config)
-            result = _estimate_from_segments(small, segs, self.config)
+            small, segs = prepare_segments(image, self.config)
+            result = estimate_from_segments(small, segs, self.config)
             if result is None:
                 out.append(Estimate.declined(extra={"segments": len(segs)}))
                 continue
@@ -58,7 +70,7 @@ class LineMethod(Method):
 
 
 class HybridMethod(Method):
-    """A prior method (the network) settled by the global line evidence (:func:`upright.classical.refine_with_prior`).
+    """A prior method (the network) settled by the global line evidence (:func:`upright.classical.choose_with_prior`).
 
     The prior's expected error (``sigma_deg`` of its estimate) sets the acceptance radius around it
     (``clip(3σ, 10°, max_radius_deg)``); among the candidate verticals of the whole panorama inside it, the
@@ -167,42 +179,88 @@ class HybridMethod(Method):
         if self.skyline is not None:
             sky = skyline_up(image, centre.up, self.skyline)
             if sky is not None:
-                skyline.append(_Candidate(sky.up, "skyline", sky.support, sky.points, sky.strength))
+                skyline.append(Candidate(sky.up, "skyline", sky.support, sky.points, sky.strength))
         result = choose_with_prior(segs, centre.up, sigma, self.max_radius_deg, self.config, skyline)
         alone = self._zenith_rule(line_alone, centre, result)
         return (alone if alone is not None else result), sigma
 
     def estimate(self, images: Sequence[np.ndarray]) -> list[Estimate]:
         priors = self.prior.estimate(images)
-        out = []
-        for image, prior in zip(images, priors, strict=True):
-            if not prior.answered:
-                out.append(prior)
-                continue
-            small, segs = _segments(image, self.config)
-            line_alone = functools.cache(functools.partial(_estimate_from_segments, small, segs, self.config))
-            for centre in self._centres(prior):
-                result, sigma = self._settle(image, segs, line_alone, centre)
-                if not result.fallback:
-                    break
-            extra = {**prior.extra, "prior_pitch": centre.pitch, "prior_roll": centre.roll, "prior_sigma_deg": sigma}
-            if result.fallback:
-                out.append(replace(prior, source="prior", extra=extra))
-                continue
-            agreement = float(np.degrees(np.arccos(np.clip(result.up @ centre.up, -1.0, 1.0))))
-            score = result.confidence * float(np.exp(-0.5 * (agreement / max(sigma, 5.0)) ** 2))
-            confidence, line_sigma = self.calibration(result.source, score)
-            if self.far_confidence is not None and agreement > max(self.far_sigmas * sigma, 5.0):
-                confidence = min(confidence, float(self.far_confidence))
-            extra.update(score=score, line_confidence=result.confidence, prior_agreement_deg=agreement)
-            out.append(
-                Estimate.from_up(
-                    result.up,
-                    confidence=confidence,
-                    sigma_deg=line_sigma,
-                    source=result.source,
-                    generated=prior.generated,
-                    extra=extra,
-                )
-            )
-        return out
+        return [self.answer(image, prior)[0] for image, prior in zip(images, priors, strict=True)]
+
+    def answer(self, image: np.ndarray | Tensor, prior: Estimate) -> tuple[Estimate, VPResult | None]:
+        """The hybrid's estimate for one panorama given its prior's estimate, and the line choice behind it
+        (``fallback`` when the prior was kept; ``None`` when the prior declined and is passed on)."""
+        if not prior.answered:
+            return prior, None
+        small, segs = prepare_segments(image, self.config)
+        line_alone = functools.cache(functools.partial(estimate_from_segments, small, segs, self.config))
+        for centre in self._centres(prior):
+            result, sigma = self._settle(image, segs, line_alone, centre)
+            if not result.fallback:
+                break
+        extra = {**prior.extra, "prior_pitch": centre.pitch, "prior_roll": centre.roll, "prior_sigma_deg": sigma}
+        if result.fallback:
+            return replace(prior, source="prior", extra=extra), result
+        agreement = float(np.degrees(np.arccos(np.clip(result.up @ centre.up, -1.0, 1.0))))
+        score = result.confidence * float(np.exp(-0.5 * (agreement / max(sigma, 5.0)) ** 2))
+        confidence, line_sigma = self.calibration(result.source, score)
+        if self.far_confidence is not None and agreement > max(self.far_sigmas * sigma, 5.0):
+            confidence = min(confidence, float(self.far_confidence))
+        extra.update(score=score, line_confidence=result.confidence, prior_agreement_deg=agreement)
+        estimate = Estimate.from_up(
+            result.up,
+            confidence=confidence,
+            sigma_deg=line_sigma,
+            source=result.source,
+            generated=prior.generated,
+            extra=extra,
+        )
+        return estimate, result
+
+
+class GivenPrior(Method):
+    """A fixed answer as a method: the prior of :func:`refine_with_prior` (and of a benchmark's noisy prior)."""
+
+    name = "prior"
+
+    def __init__(self, estimate: Estimate) -> None:
+        self.prior = estimate
+
+    def estimate(self, images: Sequence[np.ndarray]) -> list[Estimate]:
+        return [self.prior for _ in images]
+
+
+def refine_with_prior(
+    erp: np.ndarray | Tensor,
+    prior_pitch: float,
+    prior_roll: float,
+    *,
+    prior_sigma_deg: float = 10.0,
+    prior_confidence: float = 1.0,
+    max_radius_deg: float = 45.0,
+    config: VPConfig | None = None,
+    **options: Any,
+) -> VPResult:
+    """The functional form of :class:`HybridMethod`: one panorama, a given prior, the same code and defaults
+    (those of ``upright/conf/method/hybrid.yaml``).
+
+    The prior (pitch, roll in degrees, its expected error ``prior_sigma_deg`` and its confidence) is settled
+    by the global line evidence as :meth:`HybridMethod.answer` does (:func:`upright.classical.choose_with_prior`
+    within ``clip(3σ, 10°, max_radius_deg)``; the zenith rule when ``prior_confidence`` < 0.5). ``options``:
+    the other :class:`HybridMethod` arguments (``zenith_rule_deg``, ``skyline``, ``far_confidence``, ...).
+
+    Returns:
+        the line choice the hybrid answered with (:class:`upright.classical.VPResult`: pitch, roll, up, the
+        line evidence's ``confidence``, ``source``); when no candidate qualified, the prior exactly as given
+        with ``fallback=True``, ``source="prior"`` and confidence 0.
+    """
+    prior = Estimate.from_angles(
+        prior_pitch, prior_roll, confidence=float(prior_confidence), sigma_deg=float(prior_sigma_deg), source="prior"
+    )
+    hybrid = HybridMethod(GivenPrior(prior), vp=config, max_radius_deg=max_radius_deg, **options)
+    _, result = hybrid.answer(erp, prior)
+    assert result is not None  # a given prior always answers
+    if result.fallback:  # the prior exactly as given
+        result.pitch, result.roll = float(prior_pitch), float(prior_roll)
+    return result
