@@ -199,7 +199,7 @@ def test_methods_build_from_their_config_files() -> None:
 
 
 def test_identity_baseline_answers_upright_and_the_system_leaves_its_images_as_they_are() -> None:
-    from upright.methods.system import MethodSystem
+    from upright.systems.method import MethodSystem
 
     estimates = build_method("identity").estimate([np.zeros((8, 16, 3), np.uint8)] * 2)
     assert [(e.pitch, e.roll, e.source) for e in estimates] == [(0.0, 0.0, "identity")] * 2

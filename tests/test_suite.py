@@ -140,7 +140,7 @@ def test_run_writes_a_reproducible_run_directory(trained_run):
 
 @pytest.mark.slow
 def test_checkpoint_round_trip_without_hydra(trained_run):
-    from upright.lit import UprightSystem
+    from upright.systems import NetworkSystem as UprightSystem
 
     run_dir, _, _ = trained_run
     path = run_dir / "checkpoints" / "last.ckpt"

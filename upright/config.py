@@ -162,7 +162,7 @@ def loss_preset_node(name: str) -> LossSchema:
 
 @dataclass
 class MetricsSchema:
-    """Options of the metric objects of :class:`upright.lit.UprightSystem`."""
+    """Options of the metric objects of :class:`upright.systems.NetworkSystem`."""
 
     fid_weights: str | None = None
     lpips_path: str | None = None
@@ -172,9 +172,9 @@ class MetricsSchema:
 
 @dataclass
 class ModelSchema:
-    """The ``model`` node: :class:`upright.lit.UprightSystem` and its plain-data arguments."""
+    """The ``model`` node: :class:`upright.systems.NetworkSystem` and its plain-data arguments."""
 
-    _target_: str = "upright.lit.UprightSystem"
+    _target_: str = "upright.systems.NetworkSystem"
     _recursive_: bool = False
     network: NetworkSchema = field(default_factory=NetworkSchema)
     loss: LossSchema = field(default_factory=LossSchema)

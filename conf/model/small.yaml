@@ -1,6 +1,6 @@
 # A CPU-trainable model with the paper's structure (384 tokens, five taps, five fusion scales).
 # Network switches: model.network.* (typed: upright/config.py); the loss: loss/ group -> model.loss.
-_target_: upright.lit.UprightSystem
+_target_: upright.systems.NetworkSystem
 _recursive_: false      # the system builds network, loss and optimiser from plain data itself
 network:
   preset: small

@@ -7,7 +7,6 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from upright.lit import plain
 from upright.runs import (
     fresh_job_logging,
     instantiate_loggers,
@@ -16,19 +15,20 @@ from upright.runs import (
     print_metrics,
     recorded,
 )
+from upright.systems.network import plain
 
 log = logging.getLogger(__name__)
 
 
 def load_system(ckpt_path: str | Path, map_location: str = "cpu", metrics: dict | None = None):
-    """The :class:`~upright.lit.UprightSystem` of a checkpoint; raises FileNotFoundError naming a missing file.
+    """The :class:`~upright.systems.NetworkSystem` of a checkpoint; raises FileNotFoundError naming a missing file.
 
     ``metrics`` overrides the checkpoint's metric options (e.g. ``fid_weights``, ``lpips_path``: FID and LPIPS
     can be scored for a checkpoint trained without them).
     """
     import torch
 
-    from upright.lit import UprightSystem
+    from upright.systems import NetworkSystem
 
     path = Path(ckpt_path).expanduser()
     if not path.is_file():
@@ -38,14 +38,14 @@ def load_system(ckpt_path: str | Path, map_location: str = "cpu", metrics: dict 
     if overrides:
         saved = torch.load(path, map_location="cpu", weights_only=True).get("hyper_parameters", {})
         kwargs["metrics"] = {**dict(saved.get("metrics") or {}), **overrides}
-    return UprightSystem.load_from_checkpoint(str(path), map_location=map_location, weights_only=True, **kwargs)
+    return NetworkSystem.load_from_checkpoint(str(path), map_location=map_location, weights_only=True, **kwargs)
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
     """Evaluate on ``cfg.data``'s test split (with ``cfg.corruption``); writes metrics.json.
 
     Without ``cfg.method`` the checkpoint's own system is tested (angle and image metrics); with a method
-    (``method=network|vp|hybrid``) that method is scored by :class:`upright.methods.system.MethodSystem`.
+    (``method=network|vp|hybrid``) that method is scored by :class:`upright.systems.method.MethodSystem`.
     """
     import lightning as L
     from hydra.utils import instantiate
@@ -69,7 +69,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
             )
     else:
         from upright.methods import build_method, needs_network
-        from upright.methods.system import MethodSystem
+        from upright.systems.method import MethodSystem
 
         checkpoint = cfg.get("ckpt_path")
         if checkpoint is not None and not Path(checkpoint).expanduser().is_file():

@@ -1,4 +1,5 @@
-"""Any :class:`~upright.methods.base.Method` as a LightningModule, so that ``python eval.py method=…`` scores the
+"""The evaluation system: any :class:`~upright.methods.base.Method` as a LightningModule (the sibling of the
+training system :class:`upright.systems.network.NetworkSystem`), so that ``python eval.py method=…`` scores the
 network, the line method and the hybrid on the same tilts with the same metrics (and under DDP).
 
 Keys (``test/…``):
