@@ -190,6 +190,13 @@ def register_configs() -> None:
     """Store the schemas in Hydra's ConfigStore (idempotent)."""
     store = ConfigStore.instance()
     store.store(name="schema", node={"model": ModelSchema})
+    # data.augmentation of every DataModule config (conf/data/datamodule.yaml): the Augmentation defaults, one
+    # place; a plain node (not typed), so that check_config names an unknown key and its closest valid one.
+    from upright.data.transforms import Augmentation
+
+    store.store(
+        group="data/augmentation", name="default", node=dataclasses.asdict(Augmentation()), package="data.augmentation"
+    )
     for name in LOSS_PRESETS:  # the loss group (loss=paper|official), straight from upright.losses.PRESETS
         store.store(group="loss", name=name, node=loss_preset_node(name), package="model.loss")
 

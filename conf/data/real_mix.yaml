@@ -4,24 +4,15 @@
 # on). Elsewhere set data.source.real_train / real_train2 / dev_root to your own folders.
 defaults:
   - eval: real_dev        # validation/test sets (data/eval/): real_dev | synthetic
+  - datamodule            # data/datamodule.yaml: the shared DataModule settings and augmentation
   - _self_
-_target_: upright.data.PanoramaDataModule
 height: 64
 batch_size: 32
 eval_batch_size: 50
 num_workers: 0          # every image is decoded once and cached in memory
 pin_memory: false
-val_seed: 1
-test_seed: 2
-tilt: ${tilts}
-eval_tilt: null
 augmentation:
-  yaw: true
-  flip: 0.5
-  brightness: 0.2
-  contrast: 0.2
-  saturation: 0.3
-  splice: 0.0           # P(longitudes or a polar cap come from another upright sample)
+  saturation: 0.3       # the other augmentation settings: upright.data.transforms.Augmentation's defaults
 artefacts:              # upright.data.artefacts.CameraArtefacts, on the tilted training image
   probability: 0.3
 corruption: ${corruption}

@@ -1,24 +1,13 @@
 # The embedded procedural panoramas (upright.synthetic): nothing to download.
 defaults:
   - eval: synthetic       # validation/test sets (data/eval/): synthetic | real_dev
+  - datamodule            # data/datamodule.yaml: the shared DataModule settings and augmentation
   - _self_
-_target_: upright.data.PanoramaDataModule
 height: 64              # ERP height; width 2·height, cube faces height/2
 batch_size: 32
 eval_batch_size: 50
 num_workers: 0          # the scene pools are pre-rendered in memory; workers would only copy them
 pin_memory: false
-val_seed: 1             # validation tilts: a function of (val_seed, index)
-test_seed: 2            # test tilts: a function of (test_seed, index)
-tilt: ${tilts}
-eval_tilt: null
-augmentation:
-  yaw: true
-  flip: 0.5
-  brightness: 0.2
-  contrast: 0.2
-  saturation: 0.2
-  splice: 0.0           # P(longitudes or a polar cap come from another upright sample)
 corruption: ${corruption}
 source:                 # what the folder datasets interpolate; the synthetic scenes need none of it, but a
   cv_folds: 0           # cross-validation override (data.source.cv_folds=K, as reproduce-weights' fold stages

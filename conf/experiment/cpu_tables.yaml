@@ -9,6 +9,7 @@
 # column_rotation), which circular convolutions can produce; the paper's direct output must encode absolute
 # longitude and learns slowly, and only with the ViT branch (full network: 16.3 vs 19.0 dB; docs/ablations.md).
 defaults:
+  - cpu_recipe              # experiment/cpu_recipe.yaml: up-vector head, chord loss, AdamW, cosine to the end
   - override /data: real_mix
   - override /data/eval: synthetic
   - override /model: tiny
@@ -16,32 +17,17 @@ defaults:
   - override /task: joint
   - override /tilts: r90
   - override /loss: official
-  - override /trainer: cpu
+  - _self_
 data:
   height: 64
   batch_size: 16
   eval_batch_size: 50
 model:
   network:
-    angle_head: up
-    angle_pool: flatten
     lut_output: column_rotation
-  loss:
-    angle_loss: chord
-  optimizer:
-    _target_: torch.optim.AdamW
-    lr: 2.0e-3
-    weight_decay: 0.05
-  scheduler: null
 trainer:
-  max_epochs: -1
   max_steps: 2000
   check_val_every_n_epoch: 1
-callbacks:
-  cosine_to_end:
-    _target_: upright.callbacks.CosineToEnd
-    warmup: 0.03
-    min_lr_ratio: 0.01
 seed: 100
 task_name: cpu_tables
 tags: [cpu_tables]

@@ -7,32 +7,16 @@
 # Why angle-only: on 2 CPU cores the full dual-branch small model trains at ~10–20 samples/s, far too few
 # in 15 minutes; the angle path trains at ~170/s. For the joint model use task=joint branches=full.
 defaults:
+  - cpu_recipe              # experiment/cpu_recipe.yaml: up-vector head, chord loss, AdamW, cosine to the end
   - override /data: synthetic
   - override /model: small
   - override /task: angle
   - override /branches: convnext_cp_hfm_ca
-  - override /trainer: cpu
+  - _self_
 data:
   height: 64
   batch_size: 32
-model:
-  network:
-    angle_head: up          # predict R·ẑ and convert (beyond the paper; trains better than Euler)
-    angle_pool: flatten     # keep the spatial layout: the tilt direction depends on absolute longitude
-  loss:
-    angle_loss: chord       # ‖u_pred − u_gt‖ on the up vector
-  optimizer:
-    _target_: torch.optim.AdamW
-    lr: 2.0e-3
-    weight_decay: 0.05
-  scheduler: null           # callbacks.cosine_to_end anneals over the step (or time) budget instead
 trainer:
-  max_epochs: -1
   max_steps: 4400           # the budget: fixed, so the result does not depend on the machine's load
   check_val_every_n_epoch: 2
-callbacks:
-  cosine_to_end:            # cosine decay over max_steps (or over max_time when that is set)
-    _target_: upright.callbacks.CosineToEnd
-    warmup: 0.03
-    min_lr_ratio: 0.01
 task_name: synthetic_cpu
