@@ -504,3 +504,17 @@ def test_a_line_answer_far_from_the_prior_is_never_reported_as_sure() -> None:
     near = FixedPrior(_offset(truth, 3.0, seed=2), confidence=0.9, sigma=5.0)
     (kept,) = HybridMethod(near, calibration=sure).estimate([image])
     assert kept.source == "manhattan" and kept.confidence == pytest.approx(0.9)
+
+
+def test_refine_with_prior_is_the_hybrid_method_on_a_given_prior() -> None:
+    # One hybrid, two doors: the functional form answers exactly as HybridMethod over the same prior.
+    from upright.methods import GivenPrior
+
+    gt = (12.0, -8.0)
+    image = _tilted(0, "indoor", *gt)
+    prior = _prior(gt, 10.0, seed=0)
+    given = Estimate.from_angles(*prior, confidence=1.0, sigma_deg=10.0, source="prior")
+    estimate = HybridMethod(GivenPrior(given)).estimate([image])[0]
+    result = refine_with_prior(image, *prior, prior_sigma_deg=10.0)
+    assert estimate.source == result.source != "prior"
+    np.testing.assert_allclose(estimate.up, result.up, atol=1e-9)

@@ -13,7 +13,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from upright.geometry.sphere import _grid, _grid_sample_wrapped, erp_directions
+from upright.geometry.sphere import direction_grid, erp_directions, sample_grid_wrapped
 
 FACES = ("F", "R", "B", "L", "U", "D")
 
@@ -51,7 +51,7 @@ def _face_grid(h: int, w: int, face: int, device: torch.device, dtype: torch.dty
     """grid (1×F×6F×2) into an h×w ERP of the face strip (faces side by side)."""
     d = _face_directions(face, device, torch.float64)  # 6×F×F×3
     strip = d.permute(3, 1, 0, 2).reshape(1, 3, face * 6 * face)  # channel-first, F rows of 6F columns
-    return _grid(strip, (face, 6 * face), h, w).to(dtype)
+    return direction_grid(strip, (face, 6 * face), h, w).to(dtype)
 
 
 def erp_to_cube(erp: Tensor, face: int) -> Tensor:
@@ -59,7 +59,7 @@ def erp_to_cube(erp: Tensor, face: int) -> Tensor:
     if face < 2:
         raise ValueError(f"cube face width must be at least 2, got {face}")
     b, c, h, w = erp.shape
-    out = _grid_sample_wrapped(erp, _face_grid(h, w, int(face), erp.device, erp.dtype))  # B×C×F×6F
+    out = sample_grid_wrapped(erp, _face_grid(h, w, int(face), erp.device, erp.dtype))  # B×C×F×6F
     return out.reshape(b, c, face, 6, face).permute(0, 3, 1, 2, 4).contiguous()
 
 

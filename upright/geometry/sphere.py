@@ -147,7 +147,7 @@ def directions_to_pixels(dirs: Tensor, h: int, w: int) -> tuple[Tensor, Tensor]:
     return i, j
 
 
-def _grid(dirs: Tensor, out_shape: tuple[int, int], h: int, w: int) -> Tensor:
+def direction_grid(dirs: Tensor, out_shape: tuple[int, int], h: int, w: int) -> Tensor:
     """grid_sample grid (B×h′×w′×2) into the column-padded h×w ERP for directions ``dirs`` (B×3×N,
     channel-first so that x, y, z are contiguous; N = h′·w′)."""
     if h < 2:
@@ -164,7 +164,7 @@ def _grid(dirs: Tensor, out_shape: tuple[int, int], h: int, w: int) -> Tensor:
     return grid.view(dirs.shape[0], *out_shape, 2)
 
 
-def _grid_sample_wrapped(erp: Tensor, grid: Tensor) -> Tensor:
+def sample_grid_wrapped(erp: Tensor, grid: Tensor) -> Tensor:
     """Bilinear ``grid_sample`` of an ERP whose longitude wraps and whose latitude clamps."""
     if grid.shape[0] != erp.shape[0]:
         grid = grid.expand(erp.shape[0], *grid.shape[1:])
@@ -211,7 +211,7 @@ def release_pad_buffers(shape: tuple[int, ...] | None = None) -> None:
 
 def _sample(erp: Tensor, dirs: Tensor, out_shape: tuple[int, int]) -> Tensor:
     """Samples of ``erp`` (B×C×H×W) at directions ``dirs`` (B×3×N or 1×3×N) → B×C×h′×w′."""
-    return _grid_sample_wrapped(erp, _grid(dirs, out_shape, erp.shape[2], erp.shape[3]))
+    return sample_grid_wrapped(erp, direction_grid(dirs, out_shape, erp.shape[2], erp.shape[3]))
 
 
 def sample_directions(erp: Tensor, dirs: Tensor) -> Tensor:
