@@ -11,7 +11,7 @@ import pytest
 import torch
 from torch import nn
 
-from upright.classical import VPConfig, estimate_up, refine_with_prior
+from upright.classical import VPConfig, estimate_up
 from upright.geometry import erp_directions, tilt, up_vector, up_vector_to_angles
 from upright.methods import (
     Calibration,
@@ -22,6 +22,7 @@ from upright.methods import (
     NetworkMethod,
     build_method,
     method_config,
+    refine_with_prior,
 )
 from upright.methods.calibration import Curve, fit_curve, isotonic
 from upright.methods.network import _apply_copy, copy_rotations, robust_mean
@@ -198,7 +199,7 @@ def test_methods_build_from_their_config_files() -> None:
 
 
 def test_identity_baseline_answers_upright_and_the_system_leaves_its_images_as_they_are() -> None:
-    from upright.methods.system import MethodSystem
+    from upright.systems.method import MethodSystem
 
     estimates = build_method("identity").estimate([np.zeros((8, 16, 3), np.uint8)] * 2)
     assert [(e.pitch, e.roll, e.source) for e in estimates] == [(0.0, 0.0, "identity")] * 2
@@ -523,3 +524,17 @@ def test_a_weak_line_answer_away_from_the_prior_is_not_reported_as_sure() -> Non
     near = FixedPrior(_offset(truth, 3.0, seed=2), confidence=0.9, sigma=5.0)
     (kept,) = HybridMethod(near, calibration=sure, weak_score=1.0).estimate([image])
     assert kept.confidence == pytest.approx(0.9)
+
+
+def test_refine_with_prior_is_the_hybrid_method_on_a_given_prior() -> None:
+    # One hybrid, two doors: the functional form answers exactly as HybridMethod over the same prior.
+    from upright.methods import GivenPrior
+
+    gt = (12.0, -8.0)
+    image = _tilted(0, "indoor", *gt)
+    prior = _prior(gt, 10.0, seed=0)
+    given = Estimate.from_angles(*prior, confidence=1.0, sigma_deg=10.0, source="prior")
+    estimate = HybridMethod(GivenPrior(given)).estimate([image])[0]
+    result = refine_with_prior(image, *prior, prior_sigma_deg=10.0)
+    assert estimate.source == result.source != "prior"
+    np.testing.assert_allclose(estimate.up, result.up, atol=1e-9)

@@ -162,7 +162,7 @@ def loss_preset_node(name: str) -> LossSchema:
 
 @dataclass
 class MetricsSchema:
-    """Options of the metric objects of :class:`upright.lit.UprightSystem`."""
+    """Options of the metric objects of :class:`upright.systems.NetworkSystem`."""
 
     fid_weights: str | None = None
     lpips_path: str | None = None
@@ -172,9 +172,9 @@ class MetricsSchema:
 
 @dataclass
 class ModelSchema:
-    """The ``model`` node: :class:`upright.lit.UprightSystem` and its plain-data arguments."""
+    """The ``model`` node: :class:`upright.systems.NetworkSystem` and its plain-data arguments."""
 
-    _target_: str = "upright.lit.UprightSystem"
+    _target_: str = "upright.systems.NetworkSystem"
     _recursive_: bool = False
     network: NetworkSchema = field(default_factory=NetworkSchema)
     loss: LossSchema = field(default_factory=LossSchema)
@@ -190,6 +190,13 @@ def register_configs() -> None:
     """Store the schemas in Hydra's ConfigStore (idempotent)."""
     store = ConfigStore.instance()
     store.store(name="schema", node={"model": ModelSchema})
+    # data.augmentation of every DataModule config (conf/data/datamodule.yaml): the Augmentation defaults, one
+    # place; a plain node (not typed), so that check_config names an unknown key and its closest valid one.
+    from upright.data.transforms import Augmentation
+
+    store.store(
+        group="data/augmentation", name="default", node=dataclasses.asdict(Augmentation()), package="data.augmentation"
+    )
     for name in LOSS_PRESETS:  # the loss group (loss=paper|official), straight from upright.losses.PRESETS
         store.store(group="loss", name=name, node=loss_preset_node(name), package="model.loss")
 

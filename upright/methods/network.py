@@ -42,12 +42,10 @@ from upright.geometry import (
     up_vector_to_angles,
 )
 from upright.methods.base import Estimate, Method
-from upright.methods.calibration import Calibration
+from upright.methods.calibration import INITIAL_SOURCE, Calibration
+from upright.models.checkpoint import load_checkpoint, resolve_device
 
 __all__ = ["INITIAL_SOURCE", "READOUTS", "NetworkMethod", "copy_rotations", "robust_mean", "angles_from_lut"]
-
-#: the calibration curve of a refining network's unrefined answer (falls back to ``network`` where absent)
-INITIAL_SOURCE = "network_initial"
 
 #: where a network's up vector can be read (``NetworkMethod(readout=…)``, ``--readout``)
 READOUTS = ("auto", "angle", "field", "lut")
@@ -147,7 +145,6 @@ class NetworkMethod(Method):
         readout: str = "auto",
         refiner: str | Path | torch.nn.Module = "auto",
     ) -> None:
-        from upright.api import load_checkpoint, resolve_device
         from upright.weights import calibration_beside, shipped_refiner, shipped_weights
 
         if ensemble < 1 or refine_steps < 0:
@@ -197,8 +194,6 @@ class NetworkMethod(Method):
             self.refiner = NetworkMethod(refiner, **same)
 
     def to(self, device: str | torch.device) -> NetworkMethod:
-        from upright.api import resolve_device
-
         self.device = resolve_device(device)
         self.network.to(self.device)
         if self.refiner is not self:
