@@ -12,7 +12,7 @@ jobs:
       - name: Install (as the README says)
         run: |
           python -m pip install --upgrade pip
-          pip install --extra-index-url https://download.pytorch.org/whl/cpu -e ".[dev]"
+          pip install --extra-index-url https://download.pytorch.org/whl/cpu -e ".[dev]" -c constraints.txt
       - name: Lint
         run: ruff check .
       - name: Test (as the README says)
