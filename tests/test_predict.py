@@ -212,8 +212,8 @@ def test_inputs_are_never_written_over(ckpt, tmp_path) -> None:
     refused = main(["predict", str(folder), "--out", str(folder), "--ckpt", str(ckpt), "--quiet"])
     assert refused == 2 and not (folder / "predictions.jsonl").exists()
     out = folder / "results"  # inside the input folder: results are not picked up on a re-run
-    for _ in range(2):
-        assert main(["predict", str(folder), "--out", str(out), "--ckpt", str(ckpt), "--quiet"]) == 0
+    for again in ([], ["--overwrite"]):  # a second run into the same --out needs --overwrite
+        assert main(["predict", str(folder), "--out", str(out), "--ckpt", str(ckpt), "--quiet", *again]) == 0
         assert len((out / "predictions.jsonl").read_text().splitlines()) == 2
     assert (out / "a_upright.png").is_file() and (out / "sub" / "a_upright.png").is_file()
     assert {p: p.read_bytes() for p in before} == before

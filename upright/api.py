@@ -101,7 +101,10 @@ def resolve_device(device: str | torch.device | None) -> torch.device:
     """``auto``/``None`` → cuda when available, else cpu; anything else as given (checked for CUDA)."""
     if device is None or str(device) == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    device = torch.device(device)
+    try:
+        device = torch.device(device)
+    except (RuntimeError, TypeError) as error:  # e.g. "bogus": a usage error, not a crash
+        raise ValueError(f"device={device!r}: not a device (auto, cpu, cuda, cuda:1, mps, ...)") from error
     if device.type == "cuda" and not torch.cuda.is_available():
         raise ValueError(f"device={device}: CUDA is not available on this machine (use --device cpu)")
     return device

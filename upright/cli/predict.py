@@ -21,13 +21,19 @@ README, "On real photographs"), ``source`` the evidence behind it (``network``, 
   generated upright panorama at the network's resolution.
 - The extension is kept (JPEG quality 95); formats OpenCV cannot write as 8-bit (``.exr``, ``.hdr``, ``.pfm``)
   are written as ``.png``. Grayscale, RGBA, CMYK and 16-bit inputs are converted to 8-bit RGB: the output is
-  8-bit RGB.
-- Inputs are never written into or over: an ``--out`` that equals an input folder is refused.
+  8-bit RGB. The photo's EXIF (orientation 1), RGB ICC profile and XMP are kept, its GPano pose set to 0
+  (:mod:`upright.metadata`; what each format keeps: docs/predict.md).
+- ``--write-pose``: no resampling; ``<stem>_pose.<ext>`` is the original file byte for byte except its XMP, which
+  carries the estimate as GPano ``PosePitchDegrees`` / ``PoseRollDegrees`` (and ``upright:confidence``), so a
+  360° viewer that honours GPano shows it level (JPEG and PNG; sign convention in docs/predict.md).
+- Inputs are never written into or over: an ``--out`` that equals an input folder is refused; one inside an
+  input folder is reported (its files are not read as inputs). A previous run is never replaced silently: an
+  ``--out`` that holds one (``predictions.jsonl`` or result images) is refused unless ``--overwrite``.
 - A bad file (unreadable, corrupt, empty, not 2:1, too small, declined by ``vp``) gets an error line naming the
   file and the problem; the others are still processed.
 
 Exit code: 0 when every input succeeded, 1 when at least one failed (see predictions.jsonl), 2 for a usage
-error (bad options, missing checkpoint, refused --out).
+error (bad options, unknown device, missing checkpoint, refused --out): one line on stderr, no traceback.
 """
 
 from __future__ import annotations
@@ -35,6 +41,7 @@ from __future__ import annotations
 import argparse
 import glob
 import json
+import re
 import sys
 import time
 from pathlib import Path
@@ -101,6 +108,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--max-radius-deg", type=float, default=None, help="hybrid: largest acceptance radius around the prior"
     )
     parser.add_argument("--no-images", action="store_true", help="only write predictions.jsonl")
+    parser.add_argument(
+        "--write-pose",
+        action="store_true",
+        help="no resampling: copy each JPEG/PNG unchanged except its XMP, which gets the estimated GPano pose",
+    )
+    parser.add_argument("--overwrite", action="store_true", help="replace the results of a previous run in --out")
     parser.add_argument("--quiet", action="store_true", help="no progress bar or summary (errors still on stderr)")
 
 
@@ -115,12 +128,14 @@ def _same(a: Path, b: Path) -> bool:
         return False
 
 
-def collect_inputs(inputs: list[str], out: Path) -> tuple[list[tuple[Path, Path]], list[dict[str, Any]]]:
+def collect_inputs(
+    inputs: list[str], out: Path, notes: list[str] | None = None
+) -> tuple[list[tuple[Path, Path]], list[dict[str, Any]]]:
     """(file, relative output base) pairs and error records of INPUT arguments.
 
-    Folders are searched recursively (files under ``out`` skipped, so re-runs do not pick up results); the
-    relative base keeps a file's sub-folder under a folder input. Refuses (ValueError) an ``out`` that is an
-    input folder or an existing file.
+    Folders are searched recursively (files under ``out`` skipped, so re-runs do not pick up results, and a
+    line saying so appended to ``notes``); the relative base keeps a file's sub-folder under a folder input.
+    Refuses (ValueError) an ``out`` that is an input folder or an existing file.
     """
     out_resolved = out.expanduser().resolve()
     if out_resolved.is_file():
@@ -133,11 +148,13 @@ def collect_inputs(inputs: list[str], out: Path) -> tuple[list[tuple[Path, Path]
             if _same(path, out_resolved):
                 message = f"--out {out}: is the input folder {text}; choose another (inputs are never written to)"
                 raise ValueError(message)
-            found = sorted(
-                p
-                for p in path.rglob("*")
-                if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file() and out_resolved not in p.resolve().parents
-            )
+            images = [p for p in path.rglob("*") if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file()]
+            found = sorted(p for p in images if out_resolved not in p.resolve().parents)
+            if notes is not None and out_resolved.is_relative_to(path.resolve()):
+                notes.append(
+                    f"--out {out} lies inside the input folder {text}: the {len(images) - len(found)} image(s) "
+                    "under it are not read as inputs"
+                )
             if not found:
                 errors.append({"file": text, "error": f"{text}: folder holds no images ({', '.join(IMAGE_SUFFIXES)})"})
             files += [(p, p.relative_to(path).with_suffix("")) for p in found]
@@ -161,11 +178,14 @@ def collect_inputs(inputs: list[str], out: Path) -> tuple[list[tuple[Path, Path]
     return unique, errors
 
 
-def output_path(out: Path, file: Path, base: Path, taken: set[Path], inputs: set[Path]) -> Path:
-    """``out/<base>_upright.<ext>``, unique among ``taken`` and never one of the ``inputs``."""
+def output_path(
+    out: Path, file: Path, base: Path, taken: set[Path], inputs: set[Path], tag: str = "upright", keep_suffix=False
+) -> Path:
+    """``out/<base>_<tag>.<ext>``, unique among ``taken`` and never one of the ``inputs``."""
     suffix = file.suffix.lower()
-    suffix = WRITE_AS.get(suffix, suffix if suffix in WRITABLE else ".png")
-    stem = f"{base.name}_upright"
+    if not keep_suffix:
+        suffix = WRITE_AS.get(suffix, suffix if suffix in WRITABLE else ".png")
+    stem = f"{base.name}_{tag}"
     parent = out / base.parent
     candidate = parent / f"{stem}{suffix}"
     k = 1
@@ -176,9 +196,34 @@ def output_path(out: Path, file: Path, base: Path, taken: set[Path], inputs: set
     return candidate
 
 
-def write_image(path: Path, image: np.ndarray) -> None:
-    """Write uint8 RGB ``image`` with OpenCV (JPEG quality 95), keeping the extension; non-ASCII paths work."""
-    params = [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY] if path.suffix.lower() in (".jpg", ".jpeg") else []
+def previous_run(out: Path) -> list[Path]:
+    """The files of an earlier ``upright predict`` run in ``out``: predictions.jsonl and result images."""
+    if not out.is_dir():
+        return []
+    marks = [out / "predictions.jsonl"] if (out / "predictions.jsonl").is_file() else []
+    return marks + sorted(p for p in out.rglob("*") if p.is_file() and re.search(r"_(upright|pose)(_\d+)?$", p.stem))
+
+
+def write_image(path: Path, image: np.ndarray, source: Path | None = None) -> None:
+    """Write uint8 RGB ``image`` keeping the extension (JPEG quality 95); with ``source``, carry its EXIF, ICC
+    profile and XMP as far as the format can (:func:`upright.metadata.for_corrected`, GPano pose 0)."""
+    from upright.metadata import Metadata, for_corrected, read_metadata, save_image
+
+    meta = Metadata()
+    if source is not None:
+        from PIL import Image, UnidentifiedImageError
+
+        meta = read_metadata(source)
+        try:
+            with Image.open(source) as original:
+                source_width = original.size[0]
+        except (OSError, UnidentifiedImageError):
+            source_width = None
+        meta = for_corrected(meta, image.shape[1], image.shape[0], source_width)
+    if path.suffix.lower() in (".jpg", ".jpeg", ".png", ".webp", ".tif", ".tiff"):
+        save_image(path, image, meta, quality=JPEG_QUALITY)
+        return
+    params: list[int] = []
     ok, data = cv2.imencode(path.suffix, cv2.cvtColor(image, cv2.COLOR_RGB2BGR), params)
     if not ok:
         raise PanoramaError(f"{path}: OpenCV cannot encode {path.suffix} images")
@@ -238,9 +283,23 @@ def run(args: argparse.Namespace) -> int:
     if args.batch_size < 1:
         _error(f"--batch-size must be at least 1, got {args.batch_size}")
         return EXIT_USAGE
+    if args.write_pose and (args.no_images or args.mode == "lut"):
+        _error("--write-pose writes the pose into a copy of each input: --no-images and --mode lut do not apply")
+        return EXIT_USAGE
     out: Path = args.out.expanduser()
+    earlier = previous_run(out)
+    if earlier and not args.overwrite:
+        _error(
+            f"--out {out} holds a previous run ({', '.join(p.name for p in earlier[:3])}"
+            f"{', …' if len(earlier) > 3 else ''}); choose another folder or pass --overwrite to replace it"
+        )
+        return EXIT_USAGE
+    notes: list[str] = []
     try:
-        files, records = collect_inputs(args.inputs, out)
+        from upright.api import resolve_device
+
+        resolve_device(args.device)  # an unknown device fails here, before any weights are read
+        files, records = collect_inputs(args.inputs, out, notes)
         options = {k: v for k, v in network_options.items() if v is not None}
         if args.max_radius_deg is not None:
             options["max_radius_deg"] = args.max_radius_deg
@@ -252,6 +311,8 @@ def run(args: argparse.Namespace) -> int:
     inputs = {file.resolve() for file, _ in files}
     taken: set[Path] = set()
     failed = len(records)
+    for line in notes:
+        _error(line)
     for record in records:
         _error(record["error"])
     progress = _Progress(len(files), args.quiet)
@@ -261,7 +322,10 @@ def run(args: argparse.Namespace) -> int:
         try:
             for start in range(0, len(files), args.batch_size):
                 chunk = files[start : start + args.batch_size]
-                for record in _predict_chunk(corrector, chunk, out, taken, inputs, not args.no_images):
+                records_chunk = _predict_chunk(
+                    corrector, chunk, out, taken, inputs, not args.no_images, write_pose=args.write_pose
+                )
+                for record in records_chunk:
                     jsonl.write(json.dumps(record, ensure_ascii=False) + "\n")
                     jsonl.flush()
                     if "error" in record:
@@ -287,8 +351,11 @@ def _predict_chunk(
     taken: set[Path],
     inputs: set[Path],
     write: bool,
+    write_pose: bool = False,
 ) -> list[dict[str, Any]]:
-    """Records of one batch: read each file (errors per file), one network forward, correct and write each."""
+    """Records of one batch: read each file (errors per file), one network forward, correct and write each.
+
+    A forward that fails for the batch is retried image by image, so one failing image fails alone."""
     records: list[dict[str, Any] | None] = [None] * len(chunk)
     images, where, seconds = [], [], []
     for k, (file, _) in enumerate(chunk):
@@ -307,25 +374,40 @@ def _predict_chunk(
         seconds.append(time.perf_counter() - t0)
     if images:
         t0 = time.perf_counter()
+        estimates: list[Any] = []
         try:
             estimates = corrector.estimate(images)
-        except (RuntimeError, ValueError) as error:  # e.g. out of memory for this batch: report, go on
-            for k in where:
-                records[k] = {"file": str(chunk[k][0]), "error": f"{chunk[k][0]}: {type(error).__name__}: {error}"}
-            return [r for r in records if r is not None]
+        except (RuntimeError, ValueError):  # e.g. out of memory, or one image the method fails on: one by one
+            estimates = []
+            for k, image in zip(where, images, strict=True):
+                try:
+                    estimates += corrector.estimate([image])
+                except (RuntimeError, ValueError) as failure:
+                    message = f"{chunk[k][0]}: {type(failure).__name__}: {failure}"
+                    records[k] = {"file": str(chunk[k][0]), "error": message}
+                    estimates.append(None)
         shared = (time.perf_counter() - t0) / len(images)
         for image, k, read_s, estimate in zip(images, where, seconds, estimates, strict=True):
             file, base = chunk[k]
+            if estimate is None:
+                continue
             if not estimate.answered:
                 records[k] = {"file": str(file), "error": f"{file}: {DECLINED}"}
                 continue
             t1 = time.perf_counter()
             try:
-                prediction = corrector.finish(image, estimate, return_image=write)
+                prediction = corrector.finish(image, estimate, return_image=write and not write_pose)
                 record = prediction.to_json()
-                if write:
+                if write_pose:
+                    from upright.metadata import write_pose as copy_with_pose
+
+                    target = output_path(out, file, base, taken, inputs, tag="pose", keep_suffix=True)
+                    confidence = {"confidence": f"{prediction.confidence:.4f}"} if prediction.confidence else {}
+                    copy_with_pose(file, target, prediction.pitch, prediction.roll, confidence)
+                    record["output"] = str(target)
+                elif write:
                     target = output_path(out, file, base, taken, inputs)
-                    write_image(target, prediction.image)
+                    write_image(target, prediction.image, file)
                     record["output"] = str(target)
             except (RuntimeError, ValueError, OSError, cv2.error) as failure:
                 records[k] = {"file": str(file), "error": f"{file}: {type(failure).__name__}: {failure}"}
