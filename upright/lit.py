@@ -20,7 +20,7 @@ from torch import Tensor
 from upright.geometry import correct, sample_directions
 from upright.losses import UprightLoss
 from upright.metrics import FID, AngleMetrics, ImageMetrics, LPIPSMetric
-from upright.metrics.records import gather_samples, sample_ids, write_predictions
+from upright.metrics.records import gather_samples, sample_ids, unique_samples, write_predictions
 from upright.models import build_network
 
 log = logging.getLogger(__name__)
@@ -131,7 +131,7 @@ class UprightSystem(L.LightningModule):
         self.log_dict({f"{split}/loss/{k}": v for k, v in terms.items()}, batch_size=size)
         self.log(f"{split}/loss", terms["total"], prog_bar=split == "val", batch_size=size)
         if "angles" in outputs:
-            self.angle_metrics[split].update(outputs["angles"].float(), batch["angles"])
+            self.angle_metrics[split].update(outputs["angles"].float(), batch["angles"], batch.get("index"))
             if split == "test":
                 self._test_samples += sample_ids(batch)
         generated = self.upright_image(batch["erp"], outputs)
@@ -163,7 +163,7 @@ class UprightSystem(L.LightningModule):
         metric = self.angle_metrics["test"]
         if self.trainer is not None:
             # Every rank takes part in the gathers; rank 0 writes the samples of all ranks.
-            samples = gather_samples(self._test_samples)
+            samples = unique_samples(gather_samples(self._test_samples))  # each sample once, as the metric
             with metric.sync_context(should_sync=self.trainer.world_size > 1):
                 per_sample = metric.per_sample()
             if self.trainer.is_global_zero and len(samples) == len(per_sample["pred"]) and samples:

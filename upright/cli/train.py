@@ -70,11 +70,26 @@ def run_identity(cfg: DictConfig, hydra_cfg: Any | None = None, job_type: str = 
     }
 
 
+def is_rank_zero() -> bool:
+    """False in the other processes of a multi-process (DDP) run, which write none of the run's files."""
+    from lightning.fabric.utilities.rank_zero import rank_zero_only
+
+    return getattr(rank_zero_only, "rank", 0) == 0
+
+
 def prepare_run_dir(cfg: DictConfig, job_type: str = "train") -> Path:
     """Create the run directory and record what makes the run reproducible: ``config.yaml`` (resolved) and
-    ``run.json`` (:func:`run_identity`: name, chosen group options, overrides, seed, git revision)."""
+    ``run.json`` (:func:`run_identity`: name, chosen group options, overrides, seed, git revision).
+
+    Under DDP only rank 0 writes them (and the job's log file: the other ranks' file handlers are dropped)."""
     output_dir = Path(cfg.paths.output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
+    if not is_rank_zero():
+        for handler in [h for h in logging.getLogger().handlers if isinstance(h, logging.FileHandler)]:
+            logging.getLogger().removeHandler(handler)
+        for key in ("WANDB_DIR", "WANDB_CACHE_DIR", "WANDB_CONFIG_DIR", "WANDB_DATA_DIR", "WANDB_ARTIFACT_DIR"):
+            os.environ[key] = str(output_dir / "wandb")
+        return output_dir
     (output_dir / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     info = {"task_name": cfg.get("task_name"), **run_identity(cfg, _hydra_config(), job_type)}
     (output_dir / "run.json").write_text(json.dumps(info, indent=2))
@@ -179,6 +194,8 @@ def write_metrics(output_dir: Path, metrics: Mapping[str, float]) -> Path:
     """``metrics.json``: one flat JSON object, numbers only (NaN/inf written as null is not valid: dropped)."""
     clean = {k: v for k, v in sorted(metrics.items()) if math.isfinite(v)}
     path = output_dir / "metrics.json"
+    if not is_rank_zero():  # rank 0 writes the run's files
+        return path
     path.write_text(json.dumps(clean, indent=2))
     return path
 

@@ -99,10 +99,20 @@ class PanoramaDataModule(L.LightningDataModule):
         dataset = self.build(split)
         if dataset is None:
             raise ValueError(f"data.{split} is not configured")
+        sampler = None
+        trainer = self.trainer
+        if split == "test" and trainer is not None and trainer.world_size > 1:
+            # each test sample once over the ranks (Lightning's DistributedSampler pads with repeats)
+            from lightning.pytorch.overrides.distributed import UnrepeatedDistributedSampler
+
+            sampler = UnrepeatedDistributedSampler(
+                dataset, num_replicas=trainer.world_size, rank=trainer.global_rank, shuffle=False
+            )
         return DataLoader(
             dataset,
             batch_size=self.batch_size if split == "train" else self.eval_batch_size,
             shuffle=shuffle,
+            sampler=sampler,
             drop_last=shuffle and len(dataset) >= self.batch_size,
             num_workers=self.num_workers,
             pin_memory=self.pin_memory,

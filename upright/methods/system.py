@@ -4,7 +4,7 @@ network, the line method and the hybrid on the same tilts with the same metrics 
 Keys (``test/…``):
 
 * the angle keys of :class:`upright.metrics.AngleMetrics` over ALL samples — a declined sample counts as a
-  miss (scored with the antipode of the truth, a 180° error);
+  miss under every error (180°; never as a stand-in answer);
 * the same keys under ``test/answered/…`` over the answered samples only;
 * ``test/coverage`` (fraction answered), ``test/fallback`` (hybrid: fraction where the prior was kept),
   ``test/confidence`` (mean confidence);
@@ -13,7 +13,8 @@ Keys (``test/…``):
   every method, the identity baseline included, is scored on the images as the networks are.
 
 Per-sample ``predictions_test.csv`` (answered samples) and ``estimates_test.csv`` (every sample: source,
-confidence, expected error, error) are written to the run directory.
+confidence, expected error, error) are written to the run directory by rank 0, with every rank's samples,
+each sample once (the metrics too: ``ids`` dedupe DDP's padding).
 """
 
 from __future__ import annotations
@@ -27,11 +28,11 @@ import torch
 from torch import Tensor
 from torchmetrics import SumMetric
 
-from upright.geometry import correct, up_vector, up_vector_to_angles
+from upright.geometry import correct
 from upright.methods.base import Method
 from upright.metrics import AngleMetrics, ImageMetrics
 from upright.metrics.functional import up_vector_error
-from upright.metrics.records import sample_ids, write_predictions
+from upright.metrics.records import gather_samples, sample_ids, unique_samples, write_predictions
 
 ESTIMATE_FIELDS = ("index", "source", "evidence", "confidence", "sigma_deg", "score", "up_error")
 
@@ -72,14 +73,14 @@ class MethodSystem(L.LightningModule):
             if estimate.answered:
                 preds.append([estimate.pitch, estimate.roll])
                 answered.append(k)
-            else:  # a miss: the antipode of the truth
-                flipped = -up_vector(*target[k].tolist()).double()
-                preds.append(up_vector_to_angles(flipped).tolist())
+            else:  # no answer: a miss under every error
+                preds.append([float("nan"), float("nan")])
         pred = torch.tensor(preds, dtype=torch.float64)
-        self.all_metrics.update(pred, target)
+        index = torch.tensor([i for i, _ in ids], dtype=torch.int64)
+        self.all_metrics.update(pred, target, index)
         self.image_metrics.update(self.corrected(batch["erp"], pred, answered), batch["upright"])
         if answered:
-            self.answered_metrics.update(pred[answered], target[answered])
+            self.answered_metrics.update(pred[answered], target[answered], index[answered])
             self._answered_ids += [ids[k] for k in answered]
         errors = up_vector_error(pred, target).tolist()
         for k, estimate in enumerate(estimates):
@@ -119,13 +120,20 @@ class MethodSystem(L.LightningModule):
         values.update(self.all_metrics.compute())
         values.update(self.answered_metrics.compute())
         values.update(self.image_metrics.compute())
-        if self.trainer is not None and self.trainer.is_global_zero:
-            root = Path(self.trainer.default_root_dir)
-            write_predictions(root / "predictions_test.csv", self._answered_ids, self.answered_metrics.per_sample())
-            with (root / "estimates_test.csv").open("w", newline="") as handle:
-                writer = csv.writer(handle)
-                writer.writerow(ESTIMATE_FIELDS)
-                writer.writerows(self._rows)
+        if self.trainer is not None:
+            # every rank takes part in the gathers; rank 0 writes the samples of all ranks, each once
+            answered_ids = unique_samples(gather_samples(self._answered_ids))
+            rows = unique_samples(gather_samples(self._rows))
+            with self.answered_metrics.sync_context(should_sync=self.trainer.world_size > 1):
+                per_sample = self.answered_metrics.per_sample()
+            if self.trainer.is_global_zero:
+                root = Path(self.trainer.default_root_dir)
+                if len(answered_ids) == len(per_sample["pred"]):
+                    write_predictions(root / "predictions_test.csv", answered_ids, per_sample)
+                with (root / "estimates_test.csv").open("w", newline="") as handle:
+                    writer = csv.writer(handle)
+                    writer.writerow(ESTIMATE_FIELDS)
+                    writer.writerows(rows)
         metrics = (self.all_metrics, self.answered_metrics, self.image_metrics)
         for metric in (*metrics, self.seen, self.answered, self.fallbacks, self.confidence):
             metric.reset()

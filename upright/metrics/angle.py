@@ -25,6 +25,17 @@ from upright.metrics.functional import (
 
 #: the two errors and their key stems
 ERRORS = {"angle": paper_angle_error, "up": up_vector_error}
+#: the error of a sample without an answer (NaN prediction): a miss under every error and threshold
+MISS_DEG = 180.0
+
+
+def first_occurrences(ids: Tensor) -> Tensor:
+    """Positions (increasing) of the first occurrence of every distinct value of the 1-D ``ids``."""
+    order = torch.argsort(ids, stable=True)
+    ordered = ids[order]
+    first = torch.ones_like(ordered, dtype=torch.bool)
+    first[1:] = ordered[1:] != ordered[:-1]
+    return order[first].sort().values
 
 
 def _fmt(value: float) -> str:
@@ -69,6 +80,11 @@ class AngleMetrics(Metric):
     fractions in [0, 1]; errors are degrees. A range subset without samples contributes no keys (never NaN).
     :func:`angle_metric_keys` lists every key.
 
+    A sample without an answer (a method that declined) is given as a NaN row of ``pred``: it is a miss under
+    every error (:data:`MISS_DEG`, 180°), never scored as some stand-in answer (the antipode of the truth
+    would be a *hit* under the combined error for |roll| ≥ 84°). Updates that pass ``ids`` (the sample's
+    dataset index) count each id once (the first seen): DDP's sampler pads a split with repeated samples.
+
     Args:
         prefix: split name, e.g. ``"val"`` or ``"test"``.
         thresholds: accuracy thresholds K in degrees (the released script also used 7.5, 10, 15:
@@ -91,6 +107,7 @@ class AngleMetrics(Metric):
 
     pred: list[Tensor]
     target: list[Tensor]
+    ids: list[Tensor]
 
     def __init__(
         self,
@@ -107,9 +124,11 @@ class AngleMetrics(Metric):
         self.decimals = decimals
         self.add_state("pred", default=[], dist_reduce_fx="cat")
         self.add_state("target", default=[], dist_reduce_fx="cat")
+        self.add_state("ids", default=[], dist_reduce_fx="cat")
 
-    def update(self, pred: Tensor, target: Tensor) -> None:
-        """Add a batch: ``pred``, ``target`` ``B×2`` [pitch, roll] in degrees."""
+    def update(self, pred: Tensor, target: Tensor, ids: Tensor | None = None) -> None:
+        """Add a batch: ``pred``, ``target`` ``B×2`` [pitch, roll] in degrees (a NaN row of ``pred``: no answer,
+        a miss); ``ids`` (B, optional, every batch or none): sample ids, each counted once."""
         if pred.shape != target.shape or pred.ndim != 2 or pred.shape[-1] != 2:
             raise ValueError(
                 f"AngleMetrics({self.prefix!r}).update: pred and target must be B×2 [pitch, roll] degrees, "
@@ -120,6 +139,8 @@ class AngleMetrics(Metric):
             pred = torch.round(pred, decimals=self.decimals)
         self.pred.append(pred)
         self.target.append(target.detach().to(torch.float64))
+        if ids is not None:
+            self.ids.append(torch.as_tensor(ids, dtype=torch.int64, device=pred.device).reshape(-1))
 
     def _stats(self, errors: Tensor) -> dict[str, Tensor]:
         acc = threshold_accuracy(errors, self.thresholds)
@@ -150,11 +171,16 @@ class AngleMetrics(Metric):
             empty = torch.zeros(0, 2, dtype=torch.float64, device=self.device)
             return {"pred": empty, "target": empty, "angle": empty[:, 0], "up": empty[:, 0]}
         pred, target = dim_zero_cat(self.pred), dim_zero_cat(self.target)
-        return {
-            "pred": pred,
-            "target": target,
-            **{name: fn(pred, target) for name, fn in ERRORS.items()},
-        }
+        ids = dim_zero_cat(self.ids) if (len(self.ids) if isinstance(self.ids, list) else self.ids.numel()) else None
+        out = {"pred": pred, "target": target}
+        if ids is not None and ids.numel() == pred.shape[0]:  # each sample once (DDP pads with repeats)
+            keep = first_occurrences(ids)
+            pred, target, ids = pred[keep], target[keep], ids[keep]
+            out = {"pred": pred, "target": target, "ids": ids}
+        missed = pred.isnan().any(dim=-1)
+        for name, fn in ERRORS.items():
+            out[name] = fn(pred, target).masked_fill(missed, MISS_DEG)
+        return out
 
     def binned(
         self, error: str = "angle", rule: BinRule = "max", edges: Sequence[float] = BIN_EDGES

@@ -39,6 +39,18 @@ def sample_ids(batch: Mapping[str, Any]) -> list[tuple[int, str]]:
     return list(zip(indices, batch.get("source", [""] * n), strict=True))
 
 
+def unique_samples(samples: list, key=lambda sample: sample[0]) -> list:
+    """``samples`` with each id (``key``: the dataset index) kept once, at its first occurrence, in order — the
+    rule of :meth:`upright.metrics.AngleMetrics.per_sample` (DDP's sampler pads a split with repeats)."""
+    seen: set = set()
+    out = []
+    for sample in samples:
+        if key(sample) not in seen:
+            seen.add(key(sample))
+            out.append(sample)
+    return out
+
+
 def gather_samples(samples: list[tuple[int, str]]) -> list[tuple[int, str]]:
     """Every rank's (index, source) list, concatenated in rank order (the order torchmetrics gathers states
     in); the list itself without distributed training."""
