@@ -79,8 +79,8 @@ def test_elapsed_time_keeps_the_minutes_before_a_resume(tmp_path) -> None:
     ckpt = tmp_path / "stopped.ckpt"
     state = torch.load(ckpt, weights_only=True)
     key = next(k for k in state["callbacks"] if "ElapsedTime" in k)
-    assert 0.0 <= state["callbacks"][key]["minutes"] < 1.0
-    state["callbacks"][key]["minutes"] = 12.5  # as if the first part had trained 12.5 minutes
+    assert 0.0 <= state["callbacks"][key]["time_elapsed"]["train"] < 60.0
+    state["callbacks"][key]["time_elapsed"]["train"] = 750.0  # as if the first part had trained 12.5 minutes
     torch.save(state, ckpt)
     _, trainer = _fit(tmp_path / "second", ckpt_path=str(ckpt))
     clock = next(c for c in trainer.callbacks if isinstance(c, ElapsedTime))

@@ -55,9 +55,13 @@ def np_up_error(pred, gt):
     return np.array(out)
 
 
-def np_ssim(x, y, data_range=1.0, sigma=1.5):
-    """skimage.metrics.structural_similarity(x, y, gaussian_weights=True, sigma=1.5,
-    use_sample_covariance=False, data_range=1, channel_axis=0) re-written from its source description."""
+def np_ssim(x, y, data_range=1.0, sigma=1.5, crop=False):
+    """SSIM with a gaussian window (σ = 1.5, truncate 3.5: 11 taps) in numpy/scipy, per image (C×H×W).
+
+    ``crop=False``: torchmetrics' definition (the image reflect-padded by the window radius — scipy's
+    ``mirror`` — and the map averaged over every pixel), what upright.metrics.functional.ssim returns;
+    ``crop=True``: ``skimage.metrics.structural_similarity(..., gaussian_weights=True, sigma=1.5,
+    use_sample_covariance=False)``, which drops the pixels within one radius of the border."""
     truncate = 3.5
     win = 2 * int(truncate * sigma + 0.5) + 1
     pad = (win - 1) // 2
@@ -66,12 +70,13 @@ def np_ssim(x, y, data_range=1.0, sigma=1.5):
     for xc, yc in zip(x.astype(np.float64), y.astype(np.float64), strict=True):
 
         def filt(a):
-            return scipy.ndimage.gaussian_filter(a, sigma=sigma, truncate=truncate, mode="reflect")
+            return scipy.ndimage.gaussian_filter(a, sigma=sigma, truncate=truncate, mode="mirror")
 
         ux, uy = filt(xc), filt(yc)
         vx, vy, vxy = filt(xc * xc) - ux * ux, filt(yc * yc) - uy * uy, filt(xc * yc) - ux * uy
+        vx, vy = np.maximum(vx, 0.0), np.maximum(vy, 0.0)
         s = ((2 * ux * uy + c1) * (2 * vxy + c2)) / ((ux**2 + uy**2 + c1) * (vx + vy + c2))
-        vals.append(s[pad:-pad, pad:-pad].mean())
+        vals.append(s[pad:-pad, pad:-pad].mean() if crop else s.mean())
     return float(np.mean(vals))
 
 
@@ -288,7 +293,7 @@ def test_psnr_matches_numpy():
     gt = torch.rand(3, 3, 8, 16, dtype=torch.float64)
     pred = (gt + 0.05 * torch.randn_like(gt)).clamp(0, 1)
     mse = ((pred.numpy() - gt.numpy()) ** 2).reshape(3, -1).mean(1)
-    np.testing.assert_allclose(M.psnr(pred, gt).numpy(), 10 * np.log10(1 / mse), rtol=1e-10)
+    np.testing.assert_allclose(M.psnr(pred, gt).numpy(), 10 * np.log10(1 / mse), rtol=1e-6)  # torchmetrics
     all_mse = ((pred.numpy() - gt.numpy()) ** 2).mean()
     assert M.batch_psnr(pred, gt).item() == pytest.approx(20 * np.log10(1 / np.sqrt(all_mse)))
     assert M.psnr(gt, gt).tolist() == pytest.approx([100.0] * 3)
@@ -298,7 +303,7 @@ def test_psnr_matches_numpy():
 
 
 @pytest.mark.parametrize("shape", [(3, 24, 40), (1, 11, 11), (3, 32, 64)])
-def test_ssim_matches_numpy_skimage_reference(shape):
+def test_ssim_matches_numpy_reference(shape):
     c, h, w = shape
     gt = smooth_images(2, c, h, w, seed=12).double()
     pred = (gt + 0.08 * torch.randn(gt.shape, generator=torch.Generator().manual_seed(13), dtype=gt.dtype)).clamp(0, 1)
@@ -308,6 +313,9 @@ def test_ssim_matches_numpy_skimage_reference(shape):
     got32 = M.ssim(pred.float(), gt.float()).numpy()
     np.testing.assert_allclose(got32, want, atol=1e-4)
     assert M.ssim(gt, gt).numpy() == pytest.approx(1.0)
+    if min(h, w) > 11:  # skimage's border crop: a slightly different number (why README SSIMs moved)
+        cropped = [np_ssim(pred[i].numpy(), gt[i].numpy(), crop=True) for i in range(2)]
+        assert 0 < np.abs(np.array(cropped) - want).max() < 0.05
 
 
 def test_ssim_too_small_raises():

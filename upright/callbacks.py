@@ -3,37 +3,27 @@
 from __future__ import annotations
 
 import math
-import time
 
 import lightning as L
+from lightning.pytorch.callbacks import Timer
 
 
-class ElapsedTime(L.Callback):
-    """Log ``time/train_minutes`` (wall-clock minutes of training; a resumed run counts the minutes before the
-    resume, kept in the checkpoint) with every validation, so that dashboards and the README can plot accuracy
-    against training time, not only against steps."""
+class ElapsedTime(Timer):
+    """Lightning's :class:`~lightning.pytorch.callbacks.Timer` without a limit (it never stops a run; the
+    trainer's ``max_time`` does), logging ``time/train_minutes`` (wall-clock minutes of training; a resumed
+    run counts the minutes before the resume, which the Timer keeps in the checkpoint) with every validation,
+    so that dashboards and the README can plot accuracy against training time, not only against steps."""
 
     def __init__(self) -> None:
-        self._start: float | None = None
-        self._before = 0.0  # minutes trained before a resume (restored from the checkpoint)
+        super().__init__(duration=None, verbose=False)
 
     def minutes(self) -> float:
         """Training minutes so far, those before a resume included."""
-        now = 0.0 if self._start is None else (time.perf_counter() - self._start) / 60.0
-        return self._before + now
-
-    def on_train_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
-        self._start = time.perf_counter()
+        return self.time_elapsed("train") / 60.0
 
     def on_validation_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
-        if self._start is not None and not trainer.sanity_checking:
+        if self.start_time("train") is not None and not trainer.sanity_checking:
             pl_module.log("time/train_minutes", self.minutes())
-
-    def state_dict(self) -> dict[str, float]:
-        return {"minutes": self.minutes()}
-
-    def load_state_dict(self, state_dict: dict[str, float]) -> None:
-        self._before = float(state_dict.get("minutes", 0.0))
 
 
 class CosineToEnd(L.Callback):
@@ -57,10 +47,11 @@ class CosineToEnd(L.Callback):
         self._base: list[float] = []
 
     def _fraction(self, trainer: L.Trainer) -> float:
-        from lightning.pytorch.callbacks import Timer
-
-        timer = next((c for c in trainer.callbacks if isinstance(c, Timer)), None)
-        if timer is not None and timer.time_remaining("train") is not None:
+        # the trainer's max_time Timer (an ElapsedTime, a Timer without a limit, has no time remaining)
+        timer = next(
+            (c for c in trainer.callbacks if isinstance(c, Timer) and c.time_remaining("train") is not None), None
+        )
+        if timer is not None:
             elapsed, remaining = timer.time_elapsed("train"), timer.time_remaining("train")
             return elapsed / max(elapsed + remaining, 1e-9)
         return trainer.global_step / max(trainer.estimated_stepping_batches, 1)

@@ -24,21 +24,15 @@ CONFIDENCE_THRESHOLD_DEG = 5.0
 
 
 def isotonic(values: Sequence[float], weights: Sequence[float] | None = None) -> np.ndarray:
-    """Non-decreasing least-squares fit to ``values`` (in the given order): pool adjacent violators."""
+    """Non-decreasing least-squares fit to ``values`` (in the given order): ``scipy.optimize.isotonic_regression``
+    (pool adjacent violators)."""
+    from scipy.optimize import isotonic_regression
+
     y = np.asarray(values, dtype=np.float64)
-    w = np.ones_like(y) if weights is None else np.asarray(weights, dtype=np.float64)
-    means, sizes, counts = [], [], []
-    for value, weight in zip(y, w, strict=True):
-        means.append(value)
-        sizes.append(weight)
-        counts.append(1)
-        while len(means) > 1 and means[-2] > means[-1]:
-            total = sizes[-2] + sizes[-1]
-            merged = (means[-2] * sizes[-2] + means[-1] * sizes[-1]) / total
-            count = counts[-2] + counts[-1]
-            del means[-1], sizes[-1], counts[-1]
-            means[-1], sizes[-1], counts[-1] = merged, total, count
-    return np.repeat(means, counts)
+    if y.size == 0:
+        return y
+    w = None if weights is None else np.asarray(weights, dtype=np.float64)
+    return isotonic_regression(y, weights=w, increasing=True).x
 
 
 @dataclass

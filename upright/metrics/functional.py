@@ -29,7 +29,6 @@ from collections.abc import Sequence
 from typing import Literal
 
 import torch
-import torch.nn.functional as F
 from torch import Tensor
 
 from upright.geometry import up_vector
@@ -324,7 +323,7 @@ def nmae(pred: Tensor, gt: Tensor, normalise: Normalise = "gt", eps: float = 1e-
 
 
 def psnr(pred: Tensor, gt: Tensor, data_range: float = 1.0, min_mse: float = 1e-10) -> Tensor:
-    r"""Peak signal-to-noise ratio per image, in dB (differentiable).
+    r"""Peak signal-to-noise ratio per image, in dB: ``torchmetrics.functional.image.peak_signal_noise_ratio``.
 
     .. math:: \mathrm{PSNR} = 10 \log_{10} \frac{R^2}{\max(\mathrm{MSE}, \epsilon)}
 
@@ -339,9 +338,11 @@ def psnr(pred: Tensor, gt: Tensor, data_range: float = 1.0, min_mse: float = 1e-
         >>> psnr(pred, gt).round(decimals=3)
         tensor([20.])
     """
+    from torchmetrics.functional.image import peak_signal_noise_ratio
+
     _check_images(pred, gt, "psnr")
-    mse = ((pred - gt) ** 2).flatten(1).mean(1)
-    return 10.0 * torch.log10(data_range**2 / mse.clamp_min(min_mse))
+    value = peak_signal_noise_ratio(pred, gt, data_range=data_range, reduction="none", dim=(1, 2, 3))
+    return value.clamp_max(10.0 * math.log10(data_range**2 / min_mse))
 
 
 def batch_psnr(pred: Tensor, gt: Tensor, data_range: float = 1.0, min_mse: float = 1e-10) -> Tensor:
@@ -381,19 +382,20 @@ def ssim(
     k1: float = 0.01,
     k2: float = 0.03,
 ) -> Tensor:
-    r"""Structural similarity per image, as ``skimage.metrics.structural_similarity`` with
-    ``gaussian_weights=True, sigma=1.5, use_sample_covariance=False, data_range=1, channel_axis=…``.
+    r"""Structural similarity per image: ``torchmetrics.functional.image.structural_similarity_index_measure``
+    (gaussian window σ = 1.5, 11×11, ``data_range`` fixed — never estimated from the images).
 
-    Local statistics with a separable gaussian window w (11×11 for σ = 1.5, truncate 3.5):
-    ``μx = w∗x``, ``σx² = w∗x² − μx²``, ``σxy = w∗(xy) − μxμy``, then
+    Local statistics with a separable gaussian window w: ``μx = w∗x``, ``σx² = w∗x² − μx²``,
+    ``σxy = w∗(xy) − μxμy``, then
 
     .. math::
         S = \frac{(2\mu_x\mu_y + C_1)(2\sigma_{xy} + C_2)}{(\mu_x^2 + \mu_y^2 + C_1)(\sigma_x^2 + \sigma_y^2 + C_2)},
         \quad C_1 = (k_1 R)^2,\ C_2 = (k_2 R)^2
 
-    averaged over the pixels at least one window radius from the border (skimage crops ``(win−1)/2``
-    pixels on every side, which makes its reflect padding irrelevant; here the window is applied "valid")
-    and over the channels. Differentiable.
+    averaged over every pixel (the image reflect-padded by the window radius) and the channels. This differs
+    from ``skimage.metrics.structural_similarity`` (which drops the pixels within one window radius of the
+    border) by about 1e-3 on 64×128 panoramas; the suite's numbers before this change used the skimage crop.
+    Differentiable.
 
     Args:
         pred, gt: ``B×C×H×W`` with H, W ≥ window size.
@@ -407,24 +409,24 @@ def ssim(
         >>> ssim(x, x)
         tensor([1., 1.])
     """
+    from torchmetrics.functional.image import structural_similarity_index_measure
+
     _check_images(pred, gt, "ssim")
-    b, c, h, w = pred.shape
+    win = gaussian_kernel1d(sigma).numel()
+    if pred.shape[-2] < win or pred.shape[-1] < win:
+        raise ValueError(f"ssim: images must be at least {win}×{win} for sigma {sigma}, got {tuple(pred.shape[-2:])}")
     dtype = pred.dtype if pred.dtype.is_floating_point else torch.float32
-    kernel = gaussian_kernel1d(sigma, dtype=dtype, device=pred.device)
-    win = kernel.numel()
-    if h < win or w < win:
-        raise ValueError(f"ssim: images must be at least {win}×{win} for sigma {sigma}, got {h}×{w}")
-    x = pred.to(dtype).reshape(b * c, 1, h, w)
-    y = gt.to(dtype).reshape(b * c, 1, h, w)
-    stack = torch.cat([x, y, x * x, y * y, x * y], dim=1)  # (B·C)×5×H×W
-    kv = kernel.reshape(1, 1, win, 1).expand(5, 1, win, 1)
-    kh = kernel.reshape(1, 1, 1, win).expand(5, 1, 1, win)
-    filtered = F.conv2d(F.conv2d(stack, kv, groups=5), kh, groups=5)  # valid window
-    ux, uy, uxx, uyy, uxy = filtered.unbind(1)
-    vx, vy, vxy = uxx - ux * ux, uyy - uy * uy, uxy - ux * uy
-    c1, c2 = (k1 * data_range) ** 2, (k2 * data_range) ** 2
-    s = ((2 * ux * uy + c1) * (2 * vxy + c2)) / ((ux * ux + uy * uy + c1) * (vx + vy + c2))
-    return s.reshape(b, c, -1).mean(dim=(1, 2))
+    return structural_similarity_index_measure(
+        pred.to(dtype),
+        gt.to(dtype),
+        gaussian_kernel=True,
+        sigma=sigma,
+        kernel_size=win,
+        data_range=data_range,
+        k1=k1,
+        k2=k2,
+        reduction="none",
+    )
 
 
 __all__ = [
