@@ -11,6 +11,7 @@ from omegaconf import DictConfig
 
 from upright.cli.train import check_sweep, run
 from upright.config import register_configs
+from upright.recipes import check_recipe
 
 register_configs()
 os.environ.setdefault("PROJECT_ROOT", str(Path(__file__).resolve().parent))  # ${paths.root_dir}
@@ -21,6 +22,7 @@ def main(cfg: DictConfig) -> float | None:
     from hydra.core.hydra_config import HydraConfig
 
     check_sweep(HydraConfig.get())
+    check_recipe(HydraConfig.get())  # data=X never silently inherits the synthetic CPU recipe
     metrics = run(cfg)
     return metrics.get(cfg.monitor)  # what a sweeper optimises
 

@@ -19,7 +19,7 @@ defaults:
   - corruption: none
   - _self_
   # override groups come last
-  - experiment: synthetic_cpu   # the default CPU job; paper runs: experiment=sun360_imp etc.
+  - experiment: synthetic_cpu   # the default CPU job, for data=synthetic only (upright/recipes.py); paper runs: experiment=sun360_imp etc.
   - ablation: null
   - debug: null
   - optional local: default

@@ -27,6 +27,7 @@ model:
     weight_decay: 0.05
   scheduler: null           # callbacks.cosine_to_end anneals over the step (or time) budget instead
 trainer:
+  deterministic: true      # torch.use_deterministic_algorithms: the same model from the same seed (cost: sweeps/default_job.sh)
   max_epochs: -1
   max_steps: 4400           # the budget: fixed, so the result does not depend on the machine's load
   check_val_every_n_epoch: 2
