@@ -310,3 +310,21 @@ def test_geometry_benchmark_runs_on_the_device_it_names(tmp_path) -> None:
     assert saved["device"] == "cpu" and saved["height"] == 32
     for key in ("tilt", "erp_to_cube", "batch_transform", "pipeline"):
         assert result[key] > 0 and saved["images_per_second"][key] == result[key]
+
+
+def test_geometry_benchmark_interleaves_each_row_with_its_reference(tmp_path) -> None:
+    import argparse
+    import json
+
+    from upright.benchmarks import geometry as bench
+
+    parser = argparse.ArgumentParser()
+    bench.add_arguments(parser)
+    argv = ["--height", "32", "--batch", "2", "--repeats", "3", "--pipeline-files", "2", "--workers", "0"]
+    bench.run(parser.parse_args([*argv, "--json", str(tmp_path / "g.json")]))
+    saved = json.loads((tmp_path / "g.json").read_text())
+    assert saved["method"] == "interleaved, 3 rounds"
+    for pair in ("tilt/equilib_torch", "erp_to_cube/py360convert_e2c", "tilt/cv2_remap_uint8"):
+        stats = saved["ratios"][pair]
+        assert stats["rounds"] == 3 and stats["min"] <= stats["q25"] <= stats["median"] <= stats["q75"] <= stats["max"]
+    assert bench.ratio_stats([1.0, 1.0, 2.0], [2.0, 4.0, 2.0])["median"] == 2.0  # reference seconds / ours
