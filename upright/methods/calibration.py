@@ -87,7 +87,7 @@ class Calibration:
     def default(source: str, score: float) -> tuple[float, float]:
         """An uncalibrated guess: a network's ensemble spread s (score −s) read as σ ≈ 2 + 1.5·s; a line answer's
         strength as its probability (σ 2°); a fallback inherits its prior's score."""
-        if source in ("network", "prior"):
+        if source in ("network", "prior") or source.startswith("network_"):
             sigma = 2.0 + 1.5 * max(-score, 0.0)
             return float(math.exp(-sigma / 6.0)), sigma
         return float(min(max(score, 0.0), 1.0)), 2.0

@@ -16,6 +16,14 @@
   pass's spread, or the ``network`` curve where a calibration has none). The residual may come from a
   second network (``refiner``): the shipped model has one, itself fine-tuned on nearly upright panoramas.
 
+* **Two-view score** (``ensemble=1``): the answer is the network's on the image alone, as before, but the
+  network also sees one exact copy (mirrored and turned half way about the vertical: copy 3 of
+  :func:`copy_rotations`), which it should answer up to the known transform; the angle between the two
+  answers, mapped back, is the raw score (``score = −disagreement``, extra ``two_view_deg``), calibrated by its
+  own curves: ``network_two_view`` (:data:`TWO_VIEW_SOURCE`; the refiner's two views, after refinement) and
+  ``network_two_view_initial`` (the first pass's, also the answer's without refinement). One more forward per
+  image (``two_view=False`` turns it off), so confidence means something without the ensemble.
+
 The network sees the ORIGINAL panorama resized (area interpolation) to its input size ``h × 2h``.
 """
 
@@ -44,10 +52,23 @@ from upright.geometry import (
 from upright.methods.base import Estimate, Method
 from upright.methods.calibration import Calibration
 
-__all__ = ["INITIAL_SOURCE", "READOUTS", "NetworkMethod", "copy_rotations", "robust_mean", "angles_from_lut"]
+__all__ = [
+    "INITIAL_SOURCE",
+    "READOUTS",
+    "TWO_VIEW_SOURCE",
+    "NetworkMethod",
+    "copy_rotations",
+    "robust_mean",
+    "angles_from_lut",
+]
 
 #: the calibration curve of a refining network's unrefined answer (falls back to ``network`` where absent)
 INITIAL_SOURCE = "network_initial"
+
+#: the calibration curve of an ``ensemble=1`` answer's two-view disagreement (``network`` scores are ensemble spreads)
+TWO_VIEW_SOURCE = "network_two_view"
+#: the copy of :func:`copy_rotations` (count 4) the second view is: mirrored and turned by half a turn
+TWO_VIEW_COPY = 3
 
 #: where a network's up vector can be read (``NetworkMethod(readout=…)``, ``--readout``)
 READOUTS = ("auto", "angle", "field", "lut")
@@ -129,6 +150,8 @@ class NetworkMethod(Method):
             :func:`upright.weights.shipped_refiner`, when this is the shipped model and it is installed; else
             this network), ``"self"`` (this network), a checkpoint / weights file or a network module (read at
             its own ``auto`` readout, with the same ensemble). Loaded only when ``refine_steps > 0``.
+        two_view: with ``ensemble=1``, score each answer by its disagreement with one exact copy (one more
+            forward; the answer itself is unchanged); ``False``: no score (every answer the same confidence).
     """
 
     name = "network"
@@ -146,6 +169,7 @@ class NetworkMethod(Method):
         batch_size: int = 16,
         readout: str = "auto",
         refiner: str | Path | torch.nn.Module = "auto",
+        two_view: bool = True,
     ) -> None:
         from upright.api import load_checkpoint, resolve_device
         from upright.weights import calibration_beside, shipped_refiner, shipped_weights
@@ -170,6 +194,7 @@ class NetworkMethod(Method):
         if self.img_height < 8:
             raise ValueError(f"{self.source}: the network has no usable img_height ({self.img_height})")
         self.ensemble, self.refine_steps = int(ensemble), int(refine_steps)
+        self.two_view = bool(two_view) and self.ensemble == 1
         self.generate, self.batch_size = generate, int(batch_size)
         heads = getattr(self.network, "heads", None)
         if isinstance(heads, torch.nn.ModuleDict):
@@ -191,6 +216,7 @@ class NetworkMethod(Method):
             refiner = (shipped_refiner() if shipped else None) or "self"
         self.refiner: NetworkMethod = self
         same = {"ensemble": ensemble, "device": self.device, "batch_size": batch_size, "refiner": "self"}
+        same["two_view"] = two_view
         if self.refine_steps and isinstance(refiner, torch.nn.Module):
             self.refiner = NetworkMethod(network=refiner, **same)
         elif self.refine_steps and str(refiner) != "self":
@@ -218,7 +244,14 @@ class NetworkMethod(Method):
         return up_vector(angles[:, 0].float(), angles[:, 1].float()).double().cpu()
 
     def _ensemble_up(self, erp: Tensor) -> tuple[np.ndarray, np.ndarray]:
-        """(B×3 robust-mean up vectors, B spreads in degrees) of B×3×h×2h inputs."""
+        """(B×3 robust-mean up vectors, B spreads in degrees) of B×3×h×2h inputs; with ``ensemble=1`` and
+        ``two_view``, the image's own answer and its disagreement with the second view (degrees)."""
+        if self.ensemble == 1 and self.two_view:
+            shift, mirrored, q = copy_rotations(4, erp.shape[-1])[TWO_VIEW_COPY]
+            ups = self._up(torch.cat([erp, _apply_copy(erp, shift, mirrored)])).numpy().reshape(2, erp.shape[0], 3)
+            own, other = ups[0], ups[1] @ q  # Qᵀ·u of the copy, as row vectors
+            cos = (own * other).sum(-1) / (np.linalg.norm(own, axis=-1) * np.linalg.norm(other, axis=-1))
+            return own / np.linalg.norm(own, axis=-1, keepdims=True), np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
         copies = copy_rotations(self.ensemble, erp.shape[-1])
         stacked = torch.cat([_apply_copy(erp, shift, mirrored) for shift, mirrored, _ in copies])
         ups = self._up(stacked).numpy().reshape(len(copies), erp.shape[0], 3)  # K×B×3
@@ -265,18 +298,24 @@ class NetworkMethod(Method):
                 image = sample_directions(erp, lut.to(erp.dtype)).clamp_(0, 1)
                 generated = list(image.mul_(255.0).round_().to(torch.uint8).permute(0, 2, 3, 1).cpu().numpy())
         results = []
+        curve = TWO_VIEW_SOURCE if self.two_view else "network"
+        if self.two_view and not self.refine_steps and f"{curve}_initial" in self.calibration.curves:
+            curve = f"{curve}_initial"  # the first pass's two views are the whole answer
         for b in range(len(images)):
             score = -float(spreads[b])
-            confidence, sigma = self.calibration("network", score)
+            confidence, sigma = self.calibration(curve, score)
             extra: dict[str, Any] = {"score": score}
             if self.ensemble > 1:
                 extra["spread_deg"] = float(spreads[b])
+            elif self.two_view:
+                extra["two_view_deg"] = float(spreads[b])
             if steps:
                 extra["refine_step_deg"] = [float(s[b]) for s in steps]
                 # the unrefined ensemble answer, for a hybrid that seeks line evidence around it first
                 initial_score = -float(initial_spreads[b])
-                curve = INITIAL_SOURCE if INITIAL_SOURCE in self.calibration.curves else "network"
-                initial_confidence, initial_sigma = self.calibration(curve, initial_score)
+                first = f"{TWO_VIEW_SOURCE}_initial" if self.two_view else INITIAL_SOURCE
+                first = first if first in self.calibration.curves else curve
+                initial_confidence, initial_sigma = self.calibration(first, initial_score)
                 extra["initial_up"] = [float(v) for v in initial[b]]
                 extra["initial_score"] = initial_score
                 extra["initial_confidence"] = float(initial_confidence)
