@@ -402,7 +402,7 @@ def _predict_chunk(
                     from upright.metadata import write_pose as copy_with_pose
 
                     target = output_path(out, file, base, taken, inputs, tag="pose", keep_suffix=True)
-                    confidence = {"confidence": f"{prediction.confidence:.4f}"} if prediction.confidence else {}
+                    confidence = {} if prediction.confidence is None else {"confidence": f"{prediction.confidence:.4f}"}
                     copy_with_pose(file, target, prediction.pitch, prediction.roll, confidence)
                     record["output"] = str(target)
                 elif write:

@@ -1,7 +1,7 @@
 """Fit the ``--ensemble 1`` confidence curves (two-view score) and measure how much they mean.
 
     upright benchmark real --root '../shared/data/real_panoramas_train*' --split all --seeds 1 \\
-        --rows network:e1r0,network:e1r1 --per-sample trainable_e1.jsonl --json trainable_e1.json
+        --rows network:e1r1 --per-sample trainable_e1.jsonl --json trainable_e1.json
     python sweeps/results/two_view/fit.py trainable_e1.jsonl [--write upright/weights/real_lite0.calibration.json]
 
 Curves (:func:`upright.methods.calibration.fit_curve`): ``network_two_view`` from the ``network:e1r1`` answers
@@ -83,7 +83,9 @@ def main() -> None:
             [r["error_deg"] for r in plain],
         ),
     }
-    report = {name: quality(n, np.asarray(s, float), np.asarray(e, float)) for name, (n, s, e) in sets.items()}
+    report = {
+        name: quality(n, np.asarray(s, float), np.asarray(e, float)) for name, (n, s, e) in sets.items() if len(s)
+    }
     print(json.dumps(report, indent=2))
     if args.write:
         calibration = Calibration.load(args.write)
