@@ -91,7 +91,7 @@ class OracleNet(torch.nn.Module):
     def forward(self, erp: torch.Tensor, cube: torch.Tensor) -> dict[str, torch.Tensor]:
         assert erp.shape[1:] == (3, self.img_height, 2 * self.img_height)
         assert cube.shape[1:] == (6, 3, self.img_height // 2, self.img_height // 2)
-        return {"angles": self.answers[: erp.shape[0]]}
+        return {"angles": self.answers[torch.arange(erp.shape[0]) % len(self.answers)]}  # copies stack copy-major
 
 
 # -- the correction chain ------------------------------------------------------------------------------------------

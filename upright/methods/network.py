@@ -248,8 +248,8 @@ class NetworkMethod(Method):
         ``two_view``, the image's own answer and its disagreement with the second view (degrees)."""
         if self.ensemble == 1 and self.two_view:
             shift, mirrored, q = copy_rotations(4, erp.shape[-1])[TWO_VIEW_COPY]
-            own = self._up(erp).numpy()  # two forwards of B, as the network was asked before (one of B each)
-            other = self._up(_apply_copy(erp, shift, mirrored)).numpy() @ q  # Qᵀ·u of the copy, as row vectors
+            ups = self._up(torch.cat([erp, _apply_copy(erp, shift, mirrored)])).numpy().reshape(2, erp.shape[0], 3)
+            own, other = ups[0], ups[1] @ q  # one forward for both views; Qᵀ·u of the copy, as row vectors
             cos = (own * other).sum(-1) / (np.linalg.norm(own, axis=-1) * np.linalg.norm(other, axis=-1))
             return own / np.linalg.norm(own, axis=-1, keepdims=True), np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
         copies = copy_rotations(self.ensemble, erp.shape[-1])
