@@ -17,6 +17,7 @@ data:
   height: 64
   batch_size: 32
 trainer:
+  deterministic: true      # torch.use_deterministic_algorithms: the same model from the same seed (cost: sweeps/default_job.sh)
   max_steps: 4400           # the budget: fixed, so the result does not depend on the machine's load
   check_val_every_n_epoch: 2
 task_name: synthetic_cpu

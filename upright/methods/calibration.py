@@ -35,21 +35,15 @@ INITIAL_SOURCE = "network_initial"
 
 
 def isotonic(values: Sequence[float], weights: Sequence[float] | None = None) -> np.ndarray:
-    """Non-decreasing least-squares fit to ``values`` (in the given order): pool adjacent violators."""
+    """Non-decreasing least-squares fit to ``values`` (in the given order): ``scipy.optimize.isotonic_regression``
+    (pool adjacent violators)."""
+    from scipy.optimize import isotonic_regression
+
     y = np.asarray(values, dtype=np.float64)
-    w = np.ones_like(y) if weights is None else np.asarray(weights, dtype=np.float64)
-    means, sizes, counts = [], [], []
-    for value, weight in zip(y, w, strict=True):
-        means.append(value)
-        sizes.append(weight)
-        counts.append(1)
-        while len(means) > 1 and means[-2] > means[-1]:
-            total = sizes[-2] + sizes[-1]
-            merged = (means[-2] * sizes[-2] + means[-1] * sizes[-1]) / total
-            count = counts[-2] + counts[-1]
-            del means[-1], sizes[-1], counts[-1]
-            means[-1], sizes[-1], counts[-1] = merged, total, count
-    return np.repeat(means, counts)
+    if y.size == 0:
+        return y
+    w = None if weights is None else np.asarray(weights, dtype=np.float64)
+    return isotonic_regression(y, weights=w, increasing=True).x
 
 
 @dataclass
@@ -104,7 +98,7 @@ class Calibration:
     def default(source: str, score: float) -> tuple[float, float]:
         """An uncalibrated guess: a network's ensemble spread s (score −s) read as σ ≈ 2 + 1.5·s; a line answer's
         strength as its probability (σ 2°); a fallback inherits its prior's score."""
-        if source in ("network", "prior"):
+        if source in ("network", "prior") or source.startswith("network_"):
             sigma = 2.0 + 1.5 * max(-score, 0.0)
             return float(math.exp(-sigma / 6.0)), sigma
         return float(min(max(score, 0.0), 1.0)), 2.0
