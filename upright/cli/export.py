@@ -3,19 +3,9 @@
     upright export --ckpt outputs/.../checkpoints/last.ckpt --format onnx          # → last.angle.onnx, last.full.onnx
     upright export --ckpt last.ckpt --format torchscript --out exported/ --batch 1
 
-Two graphs, both with inputs ``erp`` (B×3×H×2H float RGB in [0, 1], H = the checkpoint's ``img_height``) and
-``cube`` (B×6×3×H/2×H/2, faces F R B L U D as :func:`upright.geometry.erp_to_cube`):
-
-- ``<stem>.angle.<ext>``: the angle path (encoder + angle head) → ``angles`` (B×2 [pitch, roll], degrees).
-  The angle head reads the ConvNeXt branch's deepest map, so in ONNX, whose exporter drops unused inputs, this
-  graph has the single input ``erp`` (feed the inputs ``session.get_inputs()`` lists); TorchScript keeps both;
-- ``<stem>.full.<ext>``: the full model → ``angles`` and ``lut`` (B×3×H×2H), the heads the variant has.
-
-ONNX goes through the TorchScript-based exporter (``torch.onnx.export(..., dynamo=False)``, opset 17,
-dynamic batch axis): torch 2.13 defaults to the dynamo exporter, which needs ``onnxscript``; the legacy one needs
-no extra package. TorchScript uses ``torch.jit.trace``. After writing, each file is checked against the eager
-model on random inputs (``--check``, default on: ONNX Runtime when installed, else skipped with a note) and the
-maximum |Δangle| (degrees) and |Δlut| are printed.
+Two graphs: ``<stem>.angle.<ext>`` (the angle path → ``angles``, B×2 [pitch, roll] in degrees) and
+``<stem>.full.<ext>`` (the full model → ``angles`` and ``lut``), each checked against the eager model after
+writing (``--check``). Their inputs, the exporter and the checks: :mod:`upright.export`.
 """
 
 from __future__ import annotations
