@@ -487,15 +487,18 @@ def test_readout_lut_reads_the_lut_of_a_network_with_both_heads() -> None:
     assert _angle(angle.up, np.array([0.0, 0.0, 1.0])) < 1e-6
 
 
-def test_a_line_answer_far_from_the_prior_is_never_reported_as_sure() -> None:
-    # The lines are right and the prior 13° off (σ 5°): the answer is taken, but a line answer beyond 2σ of its
-    # prior is what a wrong axis looks like too, so its confidence is capped; near the prior it is not.
-    from upright.methods.calibration import Calibration, Curve
-
+def _frame_scene_with_sure_lines() -> tuple[np.ndarray, np.ndarray, Calibration]:
+    """(a tilted indoor scene as uint8, its true up, a calibration that rates every Manhattan answer 0.9)."""
     gt = (15.0, -10.0)
     image = (_tilted(0, "indoor", *gt).permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
     truth = up_vector(*gt).double().numpy()
-    sure = Calibration({"manhattan": Curve([0.0, 1.0], [0.9, 0.9], [1.0, 1.0])})
+    return image, truth, Calibration({"manhattan": Curve([0.0, 1.0], [0.9, 0.9], [1.0, 1.0])})
+
+
+def test_a_line_answer_far_from_the_prior_is_never_reported_as_sure() -> None:
+    # The lines are right and the prior 13° off (σ 5°): the answer is taken, but a line answer beyond 2σ of its
+    # prior is what a wrong axis looks like too, so its confidence is capped; near the prior it is not.
+    image, truth, sure = _frame_scene_with_sure_lines()
     far = FixedPrior(_offset(truth, 13.0, seed=2), confidence=0.9, sigma=5.0)
     (capped,) = HybridMethod(far, calibration=sure).estimate([image])
     assert capped.source == "manhattan" and _angle(capped.up, truth) < 1.0 and capped.confidence == 0.5
@@ -509,12 +512,7 @@ def test_a_line_answer_far_from_the_prior_is_never_reported_as_sure() -> None:
 def test_a_weak_line_answer_away_from_the_prior_is_not_reported_as_sure() -> None:
     # 8° from a prior of σ 5° is inside the far rule's 2σ; a weak answer there is capped all the same (here every
     # answer counts as weak: weak_score 1.0), a weak one 3° from the prior and a strong one 8° away are not.
-    from upright.methods.calibration import Calibration, Curve
-
-    gt = (15.0, -10.0)
-    image = (_tilted(0, "indoor", *gt).permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
-    truth = up_vector(*gt).double().numpy()
-    sure = Calibration({"manhattan": Curve([0.0, 1.0], [0.9, 0.9], [1.0, 1.0])})
+    image, truth, sure = _frame_scene_with_sure_lines()
     away = FixedPrior(_offset(truth, 8.0, seed=2), confidence=0.9, sigma=5.0)
     (weak,) = HybridMethod(away, calibration=sure, weak_score=1.0).estimate([image])
     assert weak.source == "manhattan" and _angle(weak.up, truth) < 1.0 and weak.confidence == 0.5
