@@ -361,6 +361,26 @@ def test_two_process_cpu_ddp_run_gives_the_keys_and_samples_of_one_process(tmp_p
 
 
 @pytest.mark.slow
+def test_deterministic_runs_skip_the_nan_fill_and_stay_bit_identical(tmp_path):
+    from upright.cli.train import run
+
+    weights = []
+    for name in ("a", "b"):
+        cfg = into(compose_cfg(overrides=["debug=limit", "trainer.max_steps=3", "test=false"]), tmp_path / name)
+        assert cfg.trainer.deterministic
+        torch.utils.deterministic.fill_uninitialized_memory = True
+        try:
+            run(cfg)
+            assert torch.utils.deterministic.fill_uninitialized_memory is False  # the 25 % it costs on CPU
+        finally:
+            torch.use_deterministic_algorithms(False)
+            torch.utils.deterministic.fill_uninitialized_memory = True
+        weights.append(torch.load(tmp_path / name / "checkpoints" / "last.ckpt", weights_only=True)["state_dict"])
+    assert weights[0].keys() == weights[1].keys()
+    assert all(torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
+
+
+@pytest.mark.slow
 def test_a_step_budget_ending_between_validations_keeps_the_final_weights(tmp_path):
     from upright.cli.train import run
 

@@ -106,6 +106,20 @@ def prepare_run_dir(cfg: DictConfig, job_type: str = "train") -> Path:
     return output_dir
 
 
+def keep_determinism_cheap(trainer: Any) -> None:
+    """Under ``trainer.deterministic``, stop torch filling every new tensor with NaN.
+
+    ``torch.use_deterministic_algorithms(True)`` (what Lightning sets) also turns on
+    ``torch.utils.deterministic.fill_uninitialized_memory``, which writes every ``torch.empty`` before use. That only
+    changes programs that read memory they never wrote; ours do not, so the results stay bit-identical while the
+    default job's step costs 25 % less on 2 CPU cores (sweeps/default_job.sh measures it).
+    """
+    import torch
+
+    if torch.are_deterministic_algorithms_enabled():
+        torch.utils.deterministic.fill_uninitialized_memory = False
+
+
 def instantiate_dict(node: DictConfig | None) -> list[Any]:
     """Instantiate every ``_target_`` entry of a mapping of configs (callbacks, loggers)."""
     from hydra.utils import instantiate

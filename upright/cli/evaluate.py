@@ -10,6 +10,7 @@ from omegaconf import DictConfig
 from upright.runs import (
     fresh_job_logging,
     instantiate_loggers,
+    keep_determinism_cheap,
     numeric_metrics,
     prepare_run_dir,
     print_metrics,
@@ -79,6 +80,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
     data = instantiate(cfg.data, manifest_dir=str(output_dir), train=None, val=None)
     loggers = instantiate_loggers(cfg, output_dir)
     trainer = instantiate(cfg.trainer, logger=loggers or False, callbacks=[])
+    keep_determinism_cheap(trainer)
     metrics: dict[str, float] = {}
     with recorded(output_dir, loggers, metrics):
         for result in trainer.test(model, datamodule=data):

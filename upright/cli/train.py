@@ -15,6 +15,7 @@ from upright.runs import (  # the run plumbing, re-exported here for callers of 
     git_revision,
     instantiate_dict,
     instantiate_loggers,
+    keep_determinism_cheap,
     log_report_media,
     numeric_metrics,
     prepare_run_dir,
@@ -156,6 +157,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
     callbacks = instantiate_dict(cfg.get("callbacks"))
     loggers = instantiate_loggers(cfg, output_dir)
     trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
+    keep_determinism_cheap(trainer)
     metrics: dict[str, float] = {}
     with recorded(output_dir, loggers, metrics):
         if cfg.get("train", True):
