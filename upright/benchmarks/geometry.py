@@ -187,7 +187,7 @@ def run(args: argparse.Namespace | None = None) -> dict:
             rows.append([label, results[key], "1.0×" if key == "equilib_torch" else "", ""])
     rows.append(["tilt against the CPU limit", results["tilt"], ratio("tilt/cv2_remap_uint8"), ""])
     rows.append(["cv2.remap uint8, cached map (tilt only)", results["cv2_remap_uint8"], "1.0×", "CPU limit"])
-    rows.append(["erp_to_cube", results["erp_to_cube"], ratio("erp_to_cube/py360convert_e2c"), "≥ 4× py360"])
+    rows.append(["erp_to_cube", results["erp_to_cube"], ratio("erp_to_cube/py360convert_e2c"), "≥ 1× py360 1.0.4"])
     if "py360convert_e2c" in results:
         rows.append(["py360convert.e2c", results["py360convert_e2c"], "1.0×", ""])
     rows.append(

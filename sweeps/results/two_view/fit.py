@@ -4,6 +4,13 @@
         --rows network:e1r1 --per-sample trainable_e1.jsonl --json trainable_e1.json
     python sweeps/results/two_view/fit.py trainable_e1.jsonl [--write upright/weights/real_lite0.calibration.json]
 
+Out of fold (what the shipped curves are fitted on since 2026-12-20): the same row on each fold's held-out
+panoramas, answered by the network trained without them (``sweeps/results/real_lite0/eval_fold.sh K oof`` with
+``ROWS=network:e1r1 TAG=_e1``), pooled::
+
+    python sweeps/results/two_view/fit.py oof_fold0_e1.jsonl oof_fold1_e1.jsonl oof_fold2_e1.jsonl \
+        --against upright/weights/real_lite0.calibration.json [--write upright/weights/real_lite0.calibration.json]
+
 Curves (:func:`upright.methods.calibration.fit_curve`): ``network_two_view`` from the ``network:e1r1`` answers
 (the refiner's two views), ``network_two_view_initial`` from their first pass (``initial_score``,
 ``initial_error_deg``: the answer without refinement). Quality, per curve: AUROC of the score for "error ≤ 5°",
@@ -64,10 +71,11 @@ def quality(names: list[str], scores: np.ndarray, errors: np.ndarray) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("per_sample", type=Path)
+    parser.add_argument("per_sample", type=Path, nargs="+", help="per-sample files, pooled (e.g. one per fold)")
     parser.add_argument("--write", type=Path, default=None)
+    parser.add_argument("--against", type=Path, default=None, help="also score this file's curves on the answers")
     args = parser.parse_args()
-    records = [json.loads(line) for line in args.per_sample.read_text().splitlines() if line.strip()]
+    records = [json.loads(line) for path in args.per_sample for line in path.read_text().splitlines() if line.strip()]
     final = [r for r in records if r["row"] == "network:e1r1" and r.get("score") is not None]
     plain = [r for r in records if r["row"] == "network:e1r0" and r.get("score") is not None]
     sets = {
@@ -86,6 +94,15 @@ def main() -> None:
     report = {
         name: quality(n, np.asarray(s, float), np.asarray(e, float)) for name, (n, s, e) in sets.items() if len(s)
     }
+    if args.against:  # curves fitted elsewhere (e.g. in sample), read on these answers as they are
+        given = Calibration.load(args.against)
+        for name in ("network_two_view", "network_two_view_initial"):
+            if name in given.curves and name in report:
+                _, s, e = sets[name]
+                hits = np.asarray(e, float) <= 5.0
+                confidence = np.array([given.curves[name](x)[0] for x in s])
+                report[name][f"brier_of_{args.against.name}"] = round(float(np.mean((confidence - hits) ** 2)), 4)
+                report[name][f"mean_confidence_of_{args.against.name}"] = round(float(confidence.mean()), 4)
     print(json.dumps(report, indent=2))
     if args.write:
         calibration = Calibration.load(args.write)
