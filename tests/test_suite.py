@@ -227,6 +227,18 @@ def test_the_high_resolution_refiner_experiment_fine_tunes_the_refiner_at_twice_
     assert changed == {"img_height", "angle_grid"} and cfg.tilts == base.tilts
 
 
+def test_the_pretrained_refiner_experiment_fine_tunes_the_prior_near_upright_at_twice_its_size():
+    cfg = compose_cfg(overrides=["experiment=real_lite0_fine_hr"])
+    base = compose_cfg(overrides=["experiment=real_lite0"])
+    assert Path(cfg.init_weights).name == "real_lite0.pt" and base.init_weights is None
+    assert (cfg.tilts.max_pitch, cfg.tilts.max_roll) == (15, 15) and cfg.data.tilt.max_pitch == 15
+    assert cfg.data.height == 2 * base.data.height and cfg.model.network.img_height == cfg.data.height
+    assert list(cfg.model.network.angle_grid) == [base.data.height // 32, base.data.height // 16]
+    changed = {k for k in base.model.network if cfg.model.network[k] != base.model.network[k]}
+    assert changed == {"img_height", "angle_grid"}  # every weight of the prior carries over
+    assert cfg.model.optimizer.lr < base.model.optimizer.lr and cfg.test is False  # no dev during training
+
+
 @pytest.mark.slow
 def test_multirun_table6_fast_dev_run(tmp_path):
     """One subprocess: the real entry point runs every row of Table VI in one multirun."""
