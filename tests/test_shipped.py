@@ -130,7 +130,7 @@ def test_reproduce_weights_plans_the_shipped_chain_each_stage_from_the_one_befor
     from pathlib import Path
 
     from upright.cli.reproduce import calibration_arguments, plan
-    from upright.weights import CALIBRATION_FOLDS, SHIPPED, SHIPPED_CHAIN, SHIPPED_REFINER
+    from upright.weights import CALIBRATION_FOLDS, SHIPPED, SHIPPED_CHAIN, SHIPPED_REFINER, fold_refiner
 
     root = Path(__file__).resolve().parents[1]
     stages = plan(tmp_path, ["trainer=gpu"], root, python="python")
@@ -148,7 +148,11 @@ def test_reproduce_weights_plans_the_shipped_chain_each_stage_from_the_one_befor
         assert f"data.source.cv_folds={CALIBRATION_FOLDS}" in stage.command
         assert f"data.source.cv_fold={stage.fold}" in stage.command
     args = calibration_arguments(folds[1], tmp_path, "sets*", tmp_path / "p.jsonl")
-    assert (args.ckpt, args.refiner) == (str(tmp_path / f"{SHIPPED}_fold1.pt"), str(tmp_path / f"{SHIPPED_REFINER}.pt"))
+    assert (args.ckpt, args.refiner) == (str(tmp_path / f"{SHIPPED}_fold1.pt"), str(tmp_path / f"{fold_refiner(1)}.pt"))
+    for k in range(CALIBRATION_FOLDS):  # each fold's refiner starts from that fold's prior and never sees the fold
+        refiner = next(s for s in SHIPPED_CHAIN if s.name == fold_refiner(k))
+        assert (refiner.experiment, refiner.start, refiner.fold) == (SHIPPED_REFINER, f"{SHIPPED}_fold{k}", None)
+        assert f"data.source.cv_fold={k}" in refiner.overrides
     assert args.split == f"fold:1/{CALIBRATION_FOLDS}" and args.root == "sets*" and args.per_sample.endswith("p.jsonl")
     with pytest.raises(ValueError, match="not a cross-validation stage"):
         calibration_arguments(stages[-1], tmp_path, "sets*", tmp_path / "p.jsonl")

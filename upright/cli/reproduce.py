@@ -5,21 +5,22 @@ experiment=<experiment> …``; a stage that starts from another is started from 
 OUT, not from the package's), keeps each run under ``OUT/runs/<stage>/`` and ships its final weights as
 ``OUT/<stage>.pt``:
 
-- the prior, ``experiment=real_lite0``, once per fold of a 3-fold cross-validation over the trainable real sets
-  (``real_lite0_fold0`` … : each never sees one fold) and once on every panorama (``real_lite0``, the one shipped);
-- the refiner's chain, ``real_cpu`` → ``real_cpu_fine`` → ``real_cpu_fine_hr``.
+- the prior, ``experiment=real_lite0``, and its refiner, ``experiment=real_lite0_fine_hr`` (started from that
+  prior), once per fold of a 3-fold cross-validation over the trainable real sets (``real_lite0_fold0``,
+  ``real_lite0_fine_hr_fold0`` … : each never sees one fold), then once on every panorama (``real_lite0`` and
+  ``real_lite0_fine_hr``, the ones shipped).
 
 Then it fits the shipped prior's confidence curves on **out-of-fold** answers: each fold network scores the fold
-it never saw (``upright benchmark real --split fold:K/3``, one seeded tilt per panorama and range, with the
-chain's refiner), the answers of the three are pooled (``upright benchmark calibrate``), twice (the network's
+it never saw (``upright benchmark real --split fold:K/3``, one seeded tilt per panorama and range, refined by
+the fold's own refiner), the answers of the three are pooled (``upright benchmark calibrate``), twice (the network's
 curve sets the hybrid's σ, which the second pass sees), into ``OUT/real_lite0.calibration.json``, where
 :class:`~upright.methods.network.NetworkMethod` finds them beside the weights. No dev panorama is used. Use the
-result with ``upright predict IN --out DIR --ckpt OUT/real_lite0.pt --refiner OUT/real_cpu_fine_hr.pt``, or copy
-``OUT/real_lite0.pt``, ``OUT/real_lite0.calibration.json`` and ``OUT/real_cpu_fine_hr.pt`` into
+result with ``upright predict IN --out DIR --ckpt OUT/real_lite0.pt --refiner OUT/real_lite0_fine_hr.pt``, or copy
+``OUT/real_lite0.pt``, ``OUT/real_lite0.calibration.json`` and ``OUT/real_lite0_fine_hr.pt`` into
 ``upright/weights/`` to replace the shipped ones.
 
 Extra ``key=value`` arguments go to every training (e.g. ``trainer=gpu``); ``--stage STAGE:key=value`` to one of
-them (e.g. ``--stage real_cpu:trainer.max_steps=4800``). A stage whose ``OUT/<stage>.pt`` exists is not trained
+them (e.g. ``--stage real_lite0:trainer.max_steps=2000``). A stage whose ``OUT/<stage>.pt`` exists is not trained
 again, so an interrupted chain goes on where it stopped; a stage interrupted mid-training resumes from its run's
 ``last.ckpt`` (the interrupted run is kept, renamed ``OUT/runs/<stage>.interrupted``). No stage's run or weights
 are written over (nor a calibration file already there). Needs the repository checkout (``train.py`` and
@@ -90,11 +91,11 @@ def parse_stage_overrides(values: list[str]) -> dict[str, list[str]]:
 
 
 def calibration_arguments(stage: Stage, out: Path, trainable: str, per_sample: Path) -> argparse.Namespace:
-    """The ``upright benchmark real`` arguments that score the fold a cross-validation stage held out, with the
-    shipped chain's refiner, into ``per_sample`` (``upright benchmark calibrate`` pools them)."""
+    """The ``upright benchmark real`` arguments that score the fold a cross-validation stage held out, refined by
+    the refiner trained without that fold, into ``per_sample`` (``upright benchmark calibrate`` pools them)."""
     from upright.benchmarks.real import default_arguments
     from upright.methods.calibration import calibration_rows
-    from upright.weights import CALIBRATION_FOLDS, SHIPPED_REFINER
+    from upright.weights import CALIBRATION_FOLDS, fold_refiner
 
     if stage.fold is None:
         raise ValueError(f"{stage.name} is not a cross-validation stage")
@@ -103,7 +104,7 @@ def calibration_arguments(stage: Stage, out: Path, trainable: str, per_sample: P
     args.split = f"fold:{stage.fold}/{CALIBRATION_FOLDS}"
     args.seeds = 1
     args.ckpt = str(stage.weights)
-    args.refiner = str(out / f"{SHIPPED_REFINER}.pt")
+    args.refiner = str(out / f"{fold_refiner(stage.fold)}.pt")
     args.rows = ",".join(calibration_rows())
     args.per_sample = str(per_sample)
     return args
@@ -155,7 +156,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="STAGE:KEY=VALUE",
-        help="an override for one stage only, after the common ones (repeatable; e.g. real_cpu:trainer.max_steps=4800)",
+        help="an override for one stage only, after the common ones (repeatable; e.g. real_lite0:seed=7)",
     )
     parser.add_argument("--no-calibration", action="store_true", help="train and ship only; fit no confidence curves")
     parser.add_argument("--dry-run", action="store_true", help="print the commands and stop")

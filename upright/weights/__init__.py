@@ -1,13 +1,12 @@
 """The weights shipped inside the package: the real-photo model of ``python train.py experiment=real_lite0``.
 
-``real_lite0.pt`` (the prior: ImageNet EfficientNet-Lite0 fine-tuned on every trainable real panorama),
-``real_cpu_fine_hr.pt`` (the network of its refinement steps, 256×512, ``experiment=real_cpu_fine_hr``) and
-``real_cpu.pt`` (the previous prior, from scratch, ``experiment=real_cpu``; ``--ckpt`` it to compare) hold only a
-network's state dict and its plain-data hyper-parameters (loadable with ``torch.load(weights_only=True)``),
-``<stem>.calibration.json`` the confidence curves fitted for each prior with that refiner (``real_lite0``'s on the
-out-of-fold answers of a cross-validation over the trainable sets), and ``MODEL_CARD.md`` the data, command,
-revision, training time and metrics. :func:`strip_checkpoint` makes such a
-file from a training checkpoint (``upright ship-weights CKPT``).
+``real_lite0.pt`` (the prior: ImageNet EfficientNet-Lite0 fine-tuned on every trainable real panorama) and
+``real_lite0_fine_hr.pt`` (the network of its refinement steps: that prior fine-tuned near upright at 256×512,
+``experiment=real_lite0_fine_hr``) hold only a network's state dict and its plain-data hyper-parameters
+(loadable with ``torch.load(weights_only=True)``), ``real_lite0.calibration.json`` the prior's confidence curves
+(fitted on the out-of-fold answers of a cross-validation over the trainable sets), and ``MODEL_CARD.md`` the
+data, command, revision, training time and metrics. :func:`strip_checkpoint` makes such a file from a training
+checkpoint (``upright ship-weights CKPT``).
 """
 
 from __future__ import annotations
@@ -25,6 +24,7 @@ __all__ = [
     "SHIPPED_REFINER",
     "ChainStage",
     "calibration_beside",
+    "fold_refiner",
     "shipped_calibration",
     "shipped_refiner",
     "shipped_weights",
@@ -32,9 +32,8 @@ __all__ = [
 ]
 
 SHIPPED = "real_lite0"
-#: the network of the shipped model's refinement steps: real_cpu fine-tuned on nearly upright panoramas, then at
-#: 256×512
-SHIPPED_REFINER = "real_cpu_fine_hr"
+#: the network of the shipped model's refinement steps: the prior fine-tuned on nearly upright panoramas at 256×512
+SHIPPED_REFINER = "real_lite0_fine_hr"
 #: the folds of the cross-validation whose out-of-fold answers the shipped confidence curves are fitted on
 CALIBRATION_FOLDS = 3
 
@@ -52,20 +51,30 @@ class ChainStage:
     fold: int | None = None
 
 
-def _fold_stage(k: int) -> ChainStage:
-    cv = (f"data.source.cv_folds={CALIBRATION_FOLDS}", f"data.source.cv_fold={k}")
-    return ChainStage(f"{SHIPPED}_fold{k}", SHIPPED, None, cv, k)
+def _cv(k: int) -> tuple[str, str]:
+    return (f"data.source.cv_folds={CALIBRATION_FOLDS}", f"data.source.cv_fold={k}")
 
 
-#: the trainings that make the shipped weights, in order; ``upright reproduce-weights OUT`` runs them. The
-#: prior is trained once per cross-validation fold (the networks whose out-of-fold answers the confidence curves
-#: are fitted on) and once on every panorama (the one shipped); the refiner has a chain of its own.
+def fold_refiner(k: int) -> str:
+    """The name of the refiner trained without fold ``k`` (the one that refines that fold's out-of-fold answers)."""
+    return f"{SHIPPED_REFINER}_fold{k}"
+
+
+#: the trainings that make the shipped weights, in order; ``upright reproduce-weights OUT`` runs them. Per
+#: cross-validation fold, the prior and its refiner trained without that fold (whose out-of-fold answers the
+#: confidence curves are fitted on), then the prior and the refiner on every panorama (the ones shipped). Each
+#: refiner starts from the prior it refines.
 SHIPPED_CHAIN: tuple[ChainStage, ...] = (
-    *(_fold_stage(k) for k in range(CALIBRATION_FOLDS)),
+    *(
+        stage
+        for k in range(CALIBRATION_FOLDS)
+        for stage in (
+            ChainStage(f"{SHIPPED}_fold{k}", SHIPPED, None, _cv(k), k),
+            ChainStage(fold_refiner(k), SHIPPED_REFINER, f"{SHIPPED}_fold{k}", _cv(k)),
+        )
+    ),
     ChainStage(SHIPPED, SHIPPED),
-    ChainStage("real_cpu", "real_cpu"),
-    ChainStage("real_cpu_fine", "real_cpu_fine", "real_cpu"),
-    ChainStage(SHIPPED_REFINER, SHIPPED_REFINER, "real_cpu_fine"),
+    ChainStage(SHIPPED_REFINER, SHIPPED_REFINER, SHIPPED),
 )
 
 
@@ -86,7 +95,7 @@ def shipped_weights() -> Path:
 
 
 def shipped_refiner() -> Path | None:
-    """Path of the shipped refinement network (``experiment=real_cpu_fine_hr``), or None when it is absent."""
+    """Path of the shipped refinement network (``experiment=real_lite0_fine_hr``), or None when it is absent."""
     path = _file(f"{SHIPPED_REFINER}.pt")
     return path if path.is_file() else None
 
