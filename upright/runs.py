@@ -106,8 +106,8 @@ def prepare_run_dir(cfg: DictConfig, job_type: str = "train") -> Path:
     return output_dir
 
 
-def keep_determinism_cheap(trainer: Any) -> None:
-    """Under ``trainer.deterministic``, stop torch filling every new tensor with NaN.
+def keep_determinism_cheap() -> None:
+    """Under ``trainer.deterministic`` (call after the Trainer is built), stop torch filling every new tensor with NaN.
 
     ``torch.use_deterministic_algorithms(True)`` (what Lightning sets) also turns on
     ``torch.utils.deterministic.fill_uninitialized_memory``, which writes every ``torch.empty`` before use. That only

@@ -80,7 +80,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
     data = instantiate(cfg.data, manifest_dir=str(output_dir), train=None, val=None)
     loggers = instantiate_loggers(cfg, output_dir)
     trainer = instantiate(cfg.trainer, logger=loggers or False, callbacks=[])
-    keep_determinism_cheap(trainer)
+    keep_determinism_cheap()
     metrics: dict[str, float] = {}
     with recorded(output_dir, loggers, metrics):
         for result in trainer.test(model, datamodule=data):

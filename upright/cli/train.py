@@ -157,7 +157,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
     callbacks = instantiate_dict(cfg.get("callbacks"))
     loggers = instantiate_loggers(cfg, output_dir)
     trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
-    keep_determinism_cheap(trainer)
+    keep_determinism_cheap()
     metrics: dict[str, float] = {}
     with recorded(output_dir, loggers, metrics):
         if cfg.get("train", True):
