@@ -154,7 +154,7 @@ def test_nothing_reaches_up_into_the_command_layer() -> None:
 
 
 @pytest.mark.slow
-def test_help_and_version_do_not_import_torch() -> None:
+def test_help_version_and_predict_help_do_not_import_torch() -> None:
     code = (
         "import sys\n"
         "from upright.cli.main import main\n"
@@ -165,9 +165,16 @@ def test_help_and_version_do_not_import_torch() -> None:
         "        pass\n"
         "heavy = sorted(m for m in ('torch', 'lightning', 'hydra', 'cv2') if m in sys.modules)\n"
         "print('HEAVY', heavy)\n"
+        # the most-read sub-command help may load OpenCV (its readers), never torch
+        "try:\n"
+        "    main(['predict', '--help'])\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        "print('PREDICT HEAVY', sorted(m for m in ('torch', 'lightning', 'hydra') if m in sys.modules))\n"
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert "HEAVY []" in result.stdout, result.stdout + result.stderr
+    assert "\nHEAVY []" in "\n" + result.stdout, result.stdout + result.stderr
+    assert "PREDICT HEAVY []" in result.stdout and "--write-pose" in result.stdout, result.stdout + result.stderr
     assert "COMMAND" in result.stdout and "predict" in result.stdout and "``" not in result.stdout
     assert "upright 0." in result.stdout  # --version
     assert "invalid choice: 'no-such-command'" in result.stderr

@@ -33,7 +33,8 @@ from torch import Tensor
 
 from upright.data.io import MIN_HEIGHT, PanoramaError, check_panorama_shape, read_rgb, resize_panorama
 from upright.geometry import correct_uint8, rotation_matrix
-from upright.methods.base import DECLINED, Method
+from upright.methods.base import Method
+from upright.methods.names import DECLINED
 from upright.models.checkpoint import describe_network, load_checkpoint, resolve_device
 
 # load_checkpoint, resolve_device and correct_uint8 live in upright.models.checkpoint and upright.geometry; they

@@ -44,7 +44,7 @@ from upright.data.io import cross_validation_files, expand_roots, find_images
 from upright.geometry import tilt, up_vector
 from upright.methods import Calibration, build_method, method_config
 from upright.methods.calibration import calibration_from_records
-from upright.methods.network import READOUTS
+from upright.methods.names import READOUTS
 
 DEFAULT_ROWS = "network:e1r0,network:e8r0,network:e1r1,network:e8r1,vp,hybrid:e1r0,default"
 CONFIDENCE_BINS = (0.0, 0.5, 0.7, 0.8, 0.9, 1.0)

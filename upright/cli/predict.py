@@ -51,8 +51,7 @@ import cv2
 import numpy as np
 
 from upright.data.io import IMAGE_SUFFIXES, PanoramaError, check_panorama_shape, read_rgb
-from upright.methods.base import DECLINED
-from upright.methods.network import READOUTS
+from upright.methods.names import DECLINED, READOUTS
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 # OpenCV writes these only as float images; the 8-bit upright result goes to PNG instead.

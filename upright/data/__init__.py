@@ -1,26 +1,32 @@
 """Datasets of upright panoramas, tilt sampling and the on-device batch transform (docs/conventions.md §2)."""
 
-from upright.data.datasets import (
-    FolderPanoramas,
-    MixedPanoramas,
-    PanoramaDataset,
-    SplitListPanoramas,
-    SyntheticPanoramas,
-    read_split,
-)
-from upright.data.io import PanoramaError, find_images, load_panorama, read_rgb
-from upright.data.official import load_official_lut, official_lut_angles, official_lut_rotation
-from upright.data.tilts import TiltSampler, read_manifest, write_manifest
-from upright.data.transforms import Augmentation, BatchTransform, Corruption
+import importlib
+from typing import Any
 
-# The DataModule imports Lightning: loaded on first use so that inference code (upright.api) stays light.
-_LAZY = {"PanoramaDataModule": "upright.data.datamodule", "manifest_rows": "upright.data.datamodule"}
+# Loaded on first use: the DataModule imports Lightning and the datasets torch, while upright.data.io needs
+# neither, so inference code (upright.api) and 'upright predict --help' stay light.
+_LAZY = {
+    **dict.fromkeys(
+        (
+            "FolderPanoramas",
+            "MixedPanoramas",
+            "PanoramaDataset",
+            "SplitListPanoramas",
+            "SyntheticPanoramas",
+            "read_split",
+        ),
+        "upright.data.datasets",
+    ),
+    **dict.fromkeys(("PanoramaError", "find_images", "load_panorama", "read_rgb"), "upright.data.io"),
+    **dict.fromkeys(("load_official_lut", "official_lut_angles", "official_lut_rotation"), "upright.data.official"),
+    **dict.fromkeys(("TiltSampler", "read_manifest", "write_manifest"), "upright.data.tilts"),
+    **dict.fromkeys(("Augmentation", "BatchTransform", "Corruption"), "upright.data.transforms"),
+    **dict.fromkeys(("PanoramaDataModule", "manifest_rows"), "upright.data.datamodule"),
+}
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> Any:
     if name in _LAZY:
-        import importlib
-
         return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'upright.data' has no attribute {name!r}")
 

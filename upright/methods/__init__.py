@@ -14,12 +14,33 @@ Each is described by a YAML file in ``upright/conf/method/`` (``_target_`` + arg
 
 from __future__ import annotations
 
-from upright.methods.base import DECLINED, Estimate, Method
-from upright.methods.calibration import Calibration
-from upright.methods.hybrid import GivenPrior, HybridMethod, LineMethod, refine_with_prior
-from upright.methods.identity import IdentityMethod
-from upright.methods.network import NetworkMethod
-from upright.methods.registry import METHOD_NAMES, build_method, method_config, needs_network
+import importlib
+from typing import Any
+
+# Loaded on first use: the names module is torch-free, so 'upright predict --help' answers without torch.
+_LAZY = {
+    "DECLINED": "upright.methods.names",
+    "METHOD_NAMES": "upright.methods.names",
+    "Estimate": "upright.methods.base",
+    "Method": "upright.methods.base",
+    "Calibration": "upright.methods.calibration",
+    "GivenPrior": "upright.methods.hybrid",
+    "HybridMethod": "upright.methods.hybrid",
+    "LineMethod": "upright.methods.hybrid",
+    "refine_with_prior": "upright.methods.hybrid",
+    "IdentityMethod": "upright.methods.identity",
+    "NetworkMethod": "upright.methods.network",
+    "build_method": "upright.methods.registry",
+    "method_config": "upright.methods.registry",
+    "needs_network": "upright.methods.registry",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'upright.methods' has no attribute {name!r}")
+
 
 __all__ = [
     "DECLINED",

@@ -11,8 +11,7 @@ import numpy as np
 import torch
 
 from upright.geometry import up_vector, up_vector_to_angles
-
-DECLINED = "declined: too little line evidence"
+from upright.methods.names import DECLINED  # noqa: F401  (re-exported: its old home)
 
 
 @dataclass

@@ -51,6 +51,7 @@ from upright.geometry import (
 )
 from upright.methods.base import Estimate, Method
 from upright.methods.calibration import INITIAL_SOURCE, Calibration
+from upright.methods.names import READOUTS
 from upright.models.checkpoint import load_checkpoint, resolve_device
 
 __all__ = [
@@ -67,9 +68,6 @@ __all__ = [
 TWO_VIEW_SOURCE = "network_two_view"
 #: the copy of :func:`copy_rotations` (count 4) the second view is: mirrored and turned by half a turn
 TWO_VIEW_COPY = 3
-
-#: where a network's up vector can be read (``NetworkMethod(readout=…)``, ``--readout``)
-READOUTS = ("auto", "angle", "field", "lut")
 
 
 def angles_from_lut(lut: Tensor) -> Tensor:

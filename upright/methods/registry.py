@@ -8,10 +8,10 @@ from pathlib import Path
 from typing import Any
 
 from upright.methods.base import Method
+from upright.methods.names import METHOD_NAMES
 
 __all__ = ["METHOD_NAMES", "build_method", "method_config", "needs_network"]
 
-METHOD_NAMES = ("network", "vp", "hybrid", "identity")
 _NETWORK_TARGET = "upright.methods.NetworkMethod"
 
 
