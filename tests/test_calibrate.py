@@ -58,3 +58,24 @@ def test_a_hybrid_answer_keeps_what_it_says_of_its_prior() -> None:
     (record,) = per_sample_records("default", [sample], [estimate], np.asarray([2.0]))
     assert record["prior_turn_deg"] == 7.5 and record["prior_agreement_deg"] == 3.0
     assert "unrelated" not in record and "line_confidence" not in record
+
+
+def test_keep_carries_named_curves_of_the_previous_file_over(tmp_path) -> None:
+    fold = tmp_path / "fold.jsonl"
+    fold.write_text("\n".join(json.dumps(r) for r in _records(network_row(), 0)))
+    out = tmp_path / "shipped.calibration.json"
+    previous = calibration_from_records(_records(network_row(), 1, n=25), "older")
+    previous.curves["network_two_view"] = previous.curves["network"]  # fitted on rows of its own
+    previous.save(out)
+
+    def refit(keep: list[str], force: bool = True) -> int:
+        return calibrate.run(argparse.Namespace(per_sample=[fold], out=out, force=force, keep=keep))
+
+    assert refit(["network_two_view*"], force=False) == 2  # --keep replaces --out: still only with --force
+    assert refit(["no_such_curve"]) == 2 and Calibration.load(out).description == "older"
+    assert refit(["network_two_view*"]) == 0
+    refitted = Calibration.load(out)
+    assert refitted.curves["network"].samples == 40  # refitted on the fold
+    assert refitted.curves["network_two_view"].samples == 25  # carried over unchanged
+    assert "network_two_view kept" in refitted.description
+    assert refit([]) == 0 and "network_two_view" not in Calibration.load(out).curves  # without --keep: refitted only
