@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from upright.benchmarks.real import reliability
 from upright.methods.calibration import Calibration, calibration_from_records
 
 HERE = Path(__file__).resolve().parent
@@ -38,22 +39,27 @@ def report(name: str, confidence: np.ndarray, errors: np.ndarray, ranges: np.nda
     hits = errors <= 5.0
     gross = {int(k): int(((errors > 12) & (confidence >= 0.7) & (ranges == k)).sum()) for k in (30, 60)}
     print(f"{name}: Brier {np.mean((confidence - hits) ** 2):.4f}, answers > 12° off at confidence >= 0.7 {gross}")
-    for low, high in ((0.0, 0.5), (0.5, 0.7), (0.7, 0.8), (0.8, 0.9), (0.9, 1.01)):
-        inside = (confidence >= low) & (confidence < high)
-        if inside.any():
-            print(f"  [{low:.1f}, {min(high, 1.0):.1f}) n={inside.sum():3d} mean confidence "
-                  f"{confidence[inside].mean():.3f} acc@5 {hits[inside].mean():.3f}")  # fmt: skip
+    for b in reliability(confidence, errors):
+        if b["n"]:
+            print(f"  [{b['low']:.1f}, {b['high']:.1f}) n={b['n']:3d} mean confidence {b['confidence']:.3f} "
+                  f"acc@5 {b['acc@5']:.3f}")  # fmt: skip
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
+    parser.add_argument("--records", type=Path, default=HERE / "three_folds.jsonl", help="answers with a 'fold'")
     parser.add_argument("--write", type=Path, default=None)
     args = parser.parse_args()
-    records = [json.loads(line) for line in (HERE / "three_folds.jsonl").read_text().splitlines()]
+    records = [json.loads(line) for line in args.records.read_text().splitlines()]
     default = [r for r in records if r["row"] == "default"]
     errors = np.array([r["error_deg"] for r in default])
     ranges = np.array([r["range"] for r in default])
-    report("as scored (shipped curves of folds 0 and 1)", np.array([r["confidence"] for r in default]), errors, ranges)
+    report(
+        "as scored (each fold with the curves it was scored with)",
+        np.array([r["confidence"] for r in default]),
+        errors,
+        ranges,
+    )
     out_of_fold = np.empty(len(default))
     for k in (0, 1, 2):
         others = [r for r in records if r["fold"] != k]
