@@ -13,6 +13,7 @@ from upright.models.efficientnet import (
     LITE_VARIANTS,
     EfficientNetLite,
     SamePad,
+    fold_batch_norms,
     lite_package_file,
     load_efficientnet_pretrained,
 )
@@ -70,6 +71,28 @@ def test_maps_and_widths() -> None:
         ]
     with pytest.raises(ValueError, match="efficientnet_lite9"):
         EfficientNetLite("efficientnet_lite9")
+
+
+def test_folded_batch_norms_compute_the_same_maps() -> None:
+    torch.manual_seed(0)
+    net = EfficientNetLite("efficientnet_lite0")
+    norms = [m for m in net.modules() if isinstance(m, torch.nn.BatchNorm2d)]
+    for bn in norms:  # statistics and affine terms far from identity, so that a wrong fold shows
+        bn.running_mean.uniform_(-0.5, 0.5)
+        bn.running_var.uniform_(0.5, 2.0)
+        bn.weight.data.uniform_(0.5, 1.5)
+        bn.bias.data.uniform_(-0.2, 0.2)
+    x = torch.rand(2, 3, 64, 128)
+    with pytest.raises(ValueError, match="training mode"):
+        fold_batch_norms(net)
+    net.eval()
+    with torch.no_grad():
+        before = net(x)
+        assert fold_batch_norms(net) == len(norms)
+        after = net(x)
+    assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in net.modules())
+    for a, b in zip(before, after, strict=True):
+        assert torch.allclose(a, b, rtol=1e-4, atol=1e-4 * float(a.abs().max())), float((a - b).abs().max())
 
 
 def test_load_refuses_a_file_of_another_network(tmp_path) -> None:

@@ -14,6 +14,7 @@ from scipy.stats import spearmanr
 from upright import Corrector
 from upright.geometry import tilt, up_vector
 from upright.methods import Calibration, NetworkMethod
+from upright.models.checkpoint import load_checkpoint
 from upright.synthetic import render
 from upright.weights import shipped_calibration, shipped_refiner, shipped_weights
 
@@ -116,7 +117,14 @@ def test_a_calibration_beside_a_weights_file_is_used_with_it(tmp_path) -> None:
 
     weights = tmp_path / "mine.pt"
     shutil.copy(shipped_weights(), weights)
-    assert NetworkMethod(weights).calibration.curves == {}  # nothing beside it: uncalibrated
+    loaded = NetworkMethod(weights, refine_steps=1)
+    assert loaded.calibration.curves == {}  # nothing beside it: uncalibrated
+    # a network it loads itself runs with its batch norms folded into the convolutions; one handed in is not changed
+    for method in (loaded, loaded.refiner):
+        assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in method.network.modules())
+    handed_in = load_checkpoint(weights)[0]
+    NetworkMethod(network=handed_in)
+    assert any(isinstance(m, torch.nn.BatchNorm2d) for m in handed_in.modules())
     shipped = Calibration.load(shipped_calibration())
     shipped.save(calibration_beside(weights))
     assert calibration_beside(weights) == tmp_path / "mine.calibration.json"

@@ -34,6 +34,7 @@ __all__ = [
     "EfficientNetLite",
     "SignedInput",
     "SamePad",
+    "fold_batch_norms",
     "lite_package_file",
     "load_efficientnet_pretrained",
 ]
@@ -194,6 +195,41 @@ class EfficientNetLite(nn.Module):
             if i == self.taps[-1]:
                 break
         return [kept[i] for i in self.taps]
+
+
+#: the (convolution, batch norm) attribute pairs of the stem and the blocks, each norm right after its convolution
+_CONV_BN_PAIRS = (
+    ("_conv_stem", "_bn0"),
+    ("_expand_conv", "_bn0"),
+    ("_depthwise_conv", "_bn1"),
+    ("_project_conv", "_bn2"),
+)
+
+
+def fold_batch_norms(module: nn.Module) -> int:
+    """Fold every batch norm of the EfficientNet-Lite encoders inside ``module`` into the convolution before it,
+    in place; returns how many were folded.
+
+    For inference only: an eval-mode batch norm is a per-channel affine map, so conv → BN becomes one
+    convolution with a bias (the same function up to float rounding) and one memory pass less per norm —
+    about a quarter of the encoder's CPU time. The folded module cannot be trained as before; ``module`` must
+    be in eval mode.
+    """
+    from torch.nn.utils.fusion import fuse_conv_bn_eval
+
+    if module.training:
+        raise ValueError("fold_batch_norms: the module is in training mode (call .eval() first; inference only)")
+    folded = 0
+    for part in module.modules():
+        if not isinstance(part, EfficientNetLite | MBConv):
+            continue
+        for conv_name, bn_name in _CONV_BN_PAIRS:
+            conv, bn = getattr(part, conv_name, None), getattr(part, bn_name, None)
+            if isinstance(conv, nn.Conv2d) and isinstance(bn, nn.BatchNorm2d):
+                setattr(part, conv_name, fuse_conv_bn_eval(conv, bn))
+                setattr(part, bn_name, nn.Identity())
+                folded += 1
+    return folded
 
 
 def lite_package_file(variant: str) -> Path:
