@@ -75,8 +75,8 @@ def main() -> None:
                 fitted.curves[name] = curve
         fitted.description = (
             f"fitted on {len(records)} out-of-fold answers of all three folds (network:e8r1 and default rows; "
-            "sweeps/results/real_lite0/recal/); network_two_view and network_two_view_initial on their own "
-            "network:e1r1 rows (sweeps/results/two_view/oof/)"
+            f"{args.records.resolve().relative_to(Path.cwd().resolve())}); network_two_view and "
+            "network_two_view_initial on their own network:e1r1 rows (sweeps/results/two_view/oof/)"
         )
         fitted.save(args.write)
         print(f"wrote {args.write}")
