@@ -1,7 +1,6 @@
 """Datasets of upright panoramas, tilt sampling and the on-device batch transform (docs/conventions.md §2)."""
 
-import importlib
-from typing import Any
+from upright.lazy import lazy_attributes
 
 # Loaded on first use: the DataModule imports Lightning and the datasets torch, while upright.data.io needs
 # neither, so inference code (upright.api) and 'upright predict --help' stay light.
@@ -25,10 +24,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module 'upright.data' has no attribute {name!r}")
+__getattr__, __dir__ = lazy_attributes(globals(), _LAZY)
 
 
 __all__ = [

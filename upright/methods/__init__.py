@@ -14,8 +14,7 @@ Each is described by a YAML file in ``upright/conf/method/`` (``_target_`` + arg
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from upright.lazy import lazy_attributes
 
 # Loaded on first use: the names module is torch-free, so 'upright predict --help' answers without torch.
 _LAZY = {
@@ -36,10 +35,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module 'upright.methods' has no attribute {name!r}")
+__getattr__, __dir__ = lazy_attributes(globals(), _LAZY)
 
 
 __all__ = [
