@@ -177,7 +177,7 @@ class NetworkMethod(Method):
         if network is None:
             path = Path(checkpoint) if checkpoint is not None else shipped_weights()
             network, _ = load_checkpoint(path)
-            fold_batch_norms(network)  # ours to change (loaded here): the same function, a quarter less CPU time
+            fold_batch_norms(network)  # ours to change (loaded here): the same function, fewer memory passes
             self.source = str(path)
             if calibration is None:  # the curves fitted for these weights (shipped or not), when they lie beside them
                 beside = calibration_beside(path)

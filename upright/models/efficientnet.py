@@ -211,9 +211,9 @@ def fold_batch_norms(module: nn.Module) -> int:
     in place; returns how many were folded.
 
     For inference only: an eval-mode batch norm is a per-channel affine map, so conv → BN becomes one
-    convolution with a bias (the same function up to float rounding) and one memory pass less per norm —
-    about a quarter of the encoder's CPU time. The folded module cannot be trained as before; ``module`` must
-    be in eval mode.
+    convolution with a bias (the same function up to float rounding) and one memory pass less per norm (the
+    shipped refiner's forward 1.2–1.5× faster on 2 CPU cores, the whole default 1.11× on a quiet machine). The
+    folded module cannot be trained as before; ``module`` must be in eval mode.
     """
     from torch.nn.utils.fusion import fuse_conv_bn_eval
 
