@@ -12,7 +12,9 @@ from upright.models import build_network
 from upright.models.efficientnet import (
     LITE_VARIANTS,
     EfficientNetLite,
+    MBConv,
     SamePad,
+    channels_last_encoders,
     fold_batch_norms,
     lite_package_file,
     load_efficientnet_pretrained,
@@ -40,6 +42,60 @@ def test_circular_padding_wraps_longitude_only() -> None:
     torch.testing.assert_close(padded[0, 0, 2:4, :2], x[0, 0, :, -2:])
     torch.testing.assert_close(padded[0, 0, 2:4, -2:], x[0, 0, :, :2])
     assert padded[0, 0, :2].abs().sum() == 0 and padded[0, 0, -2:].abs().sum() == 0  # zeros in latitude
+
+
+@pytest.mark.parametrize(("kernel", "stride"), [(3, 1), (5, 1), (3, 2), (5, 2)])
+@pytest.mark.parametrize("channels_last", [False, True])
+def test_circular_padding_equals_wrap_then_pad_in_either_layout(kernel: int, stride: int, channels_last: bool) -> None:
+    # the single-pass padding against the two-step reference (wrap in longitude by a cat, then zeros in latitude)
+    torch.manual_seed(0)
+    x = torch.randn(2, 3, 8, 16)
+    if channels_last:
+        x = x.contiguous(memory_format=torch.channels_last)
+    pad = SamePad(kernel, stride, circular=True)
+    top, bottom = pad._split(8)
+    left, right = pad._split(16)
+    reference = F.pad(torch.cat([x[..., 16 - left :], x, x[..., :right]], dim=-1), (0, 0, top, bottom))
+    padded = pad(x)
+    torch.testing.assert_close(padded, reference, rtol=0, atol=0)
+    assert padded.is_contiguous(memory_format=torch.channels_last) == channels_last  # the layout is kept
+
+
+def test_channels_last_encoder_computes_the_same_maps() -> None:
+    torch.manual_seed(0)
+    net = EfficientNetLite("efficientnet_lite0").eval()
+    x = torch.rand(2, 3, 64, 128)
+    with torch.no_grad():
+        before = net(x)
+        assert channels_last_encoders(torch.nn.Sequential(net)) == 1
+        after = net(x)  # an ordinary (contiguous) input: the stem's channels-last weights set the layout
+    for a, b in zip(before, after, strict=True):
+        assert b.is_contiguous(memory_format=torch.channels_last) and not b.is_contiguous()
+        torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-5)
+
+
+def _out_of_place_block(self: MBConv, x: torch.Tensor) -> torch.Tensor:
+    """The block as written before its activations and shortcut went in place (the reference)."""
+    y = F.relu6(self._bn0(self._expand_conv(x))) if self.expands else x
+    y = F.relu6(self._bn1(self._depthwise_conv(self._pad(y))))
+    y = self._bn2(self._project_conv(y))
+    return x + y if self.residual else y
+
+
+def test_in_place_blocks_train_as_out_of_place_ones(monkeypatch) -> None:
+    # autograd's saved tensors survive the in-place activations and shortcut: the same loss and gradients
+    torch.manual_seed(0)
+    net = EfficientNetLite("efficientnet_lite0").train()
+    x = torch.rand(2, 3, 64, 128)
+    grads = []
+    for forward in (MBConv.forward, _out_of_place_block):
+        monkeypatch.setattr(MBConv, "forward", forward)
+        net.zero_grad()
+        sum(m.square().mean() for m in net(x)).backward()
+        grads.append([p.grad.clone() for p in net.parameters()])
+    for a, b in zip(*grads, strict=True):
+        torch.testing.assert_close(a, b, rtol=0, atol=0)
+    assert grads[0][-1].abs().sum() > 0
 
 
 def test_encoder_is_equivariant_to_yaw_by_its_stride() -> None:

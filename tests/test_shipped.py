@@ -119,9 +119,12 @@ def test_a_calibration_beside_a_weights_file_is_used_with_it(tmp_path) -> None:
     shutil.copy(shipped_weights(), weights)
     loaded = NetworkMethod(weights, refine_steps=1)
     assert loaded.calibration.curves == {}  # nothing beside it: uncalibrated
-    # a network it loads itself runs with its batch norms folded into the convolutions; one handed in is not changed
+    # a network it loads itself runs with its batch norms folded into the convolutions and its encoder's weights
+    # channels-last; one handed in is not changed
     for method in (loaded, loaded.refiner):
         assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in method.network.modules())
+        convs = [m for m in method.network.modules() if isinstance(m, torch.nn.Conv2d)]
+        assert convs[0].weight.is_contiguous(memory_format=torch.channels_last)
     handed_in = load_checkpoint(weights)[0]
     NetworkMethod(network=handed_in)
     assert any(isinstance(m, torch.nn.BatchNorm2d) for m in handed_in.modules())

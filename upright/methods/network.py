@@ -53,7 +53,7 @@ from upright.methods.base import Estimate, Method
 from upright.methods.calibration import INITIAL_SOURCE, Calibration
 from upright.methods.names import READOUTS
 from upright.models.checkpoint import load_checkpoint, resolve_device
-from upright.models.efficientnet import fold_batch_norms
+from upright.models.efficientnet import channels_last_encoders, fold_batch_norms
 
 __all__ = [
     "INITIAL_SOURCE",
@@ -177,7 +177,9 @@ class NetworkMethod(Method):
         if network is None:
             path = Path(checkpoint) if checkpoint is not None else shipped_weights()
             network, _ = load_checkpoint(path)
-            fold_batch_norms(network)  # ours to change (loaded here): the same function, fewer memory passes
+            # ours to change (loaded here): the same function, fewer memory passes, faster convolutions
+            fold_batch_norms(network)
+            channels_last_encoders(network)
             self.source = str(path)
             if calibration is None:  # the curves fitted for these weights (shipped or not), when they lie beside them
                 beside = calibration_beside(path)

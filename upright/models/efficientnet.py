@@ -34,6 +34,7 @@ __all__ = [
     "EfficientNetLite",
     "SignedInput",
     "SamePad",
+    "channels_last_encoders",
     "fold_batch_norms",
     "lite_package_file",
     "load_efficientnet_pretrained",
@@ -101,10 +102,25 @@ class SamePad(nn.Module):
     def forward(self, x: Tensor) -> Tensor:
         top, bottom = self._split(x.shape[-2])
         left, right = self._split(x.shape[-1])
-        if self.circular and (left or right):
-            x = torch.cat([x[..., x.shape[-1] - left :], x, x[..., :right]], dim=-1)
-            return F.pad(x, (0, 0, top, bottom))
-        return F.pad(x, (left, right, top, bottom))
+        if not (self.circular and (left or right)):
+            return F.pad(x, (left, right, top, bottom))
+        # one allocation and one pass over x (a cat then a pad would write the map twice and fill it once), in
+        # x's memory format, so that a channels-last encoder stays channels-last
+        h, w = x.shape[-2:]
+        channels_last = x.dim() == 4 and not x.is_contiguous() and x.is_contiguous(memory_format=torch.channels_last)
+        out = torch.empty(
+            (*x.shape[:-2], h + top + bottom, w + left + right),
+            dtype=x.dtype,
+            device=x.device,
+            memory_format=torch.channels_last if channels_last else torch.contiguous_format,
+        )
+        out[..., :top, :].zero_()
+        out[..., top + h :, :].zero_()
+        rows = out[..., top : top + h, :]
+        rows[..., left : left + w].copy_(x)
+        rows[..., :left].copy_(x[..., w - left :])
+        rows[..., left + w :].copy_(x[..., :right])
+        return out
 
 
 def _bn(channels: int) -> nn.BatchNorm2d:
@@ -133,10 +149,12 @@ class MBConv(nn.Module):
         self.residual = stride == 1 and inp == out
 
     def forward(self, x: Tensor) -> Tensor:
-        y = F.relu6(self._bn0(self._expand_conv(x))) if self.expands else x
-        y = F.relu6(self._bn1(self._depthwise_conv(self._pad(y))))
+        # in place: each activation and the shortcut overwrite a map nothing else holds (autograd allows it: a
+        # batch norm and a convolution keep their inputs for the backward pass, not their outputs)
+        y = F.relu6(self._bn0(self._expand_conv(x)), inplace=True) if self.expands else x
+        y = F.relu6(self._bn1(self._depthwise_conv(self._pad(y))), inplace=True)
         y = self._bn2(self._project_conv(y))
-        return x + y if self.residual else y
+        return y.add_(x) if self.residual else y
 
 
 @dataclass(frozen=True)
@@ -185,7 +203,7 @@ class EfficientNetLite(nn.Module):
         self.channels: tuple[int, ...] = tuple(specs[i].out for i in self.taps)
 
     def forward(self, x: Tensor) -> list[Tensor]:
-        x = F.relu6(self._bn0(self._conv_stem(self._stem_pad(x))))
+        x = F.relu6(self._bn0(self._conv_stem(self._stem_pad(x))), inplace=True)
         kept: dict[int, Tensor] = {}
         wanted = set(self.taps)
         for i, block in enumerate(self._blocks):
@@ -230,6 +248,24 @@ def fold_batch_norms(module: nn.Module) -> int:
                 setattr(part, bn_name, nn.Identity())
                 folded += 1
     return folded
+
+
+def channels_last_encoders(module: nn.Module) -> int:
+    """Store the weights of every EfficientNet-Lite encoder inside ``module`` channels-last, in place; returns how
+    many were converted.
+
+    The same function (outputs equal up to float rounding): oneDNN's depthwise and 1×1 convolutions run faster
+    on channels-last maps, and an encoder with channels-last weights makes its maps channels-last from the stem
+    on, whatever the input's layout (:class:`SamePad` keeps the layout). Measured on the shipped refiner (8
+    copies at 256×512, batch norms folded, 2 CPU cores): with the single-pass padding about 2–3× faster
+    (docs/benchmarks.md).
+    """
+    converted = 0
+    for part in module.modules():
+        if isinstance(part, EfficientNetLite):
+            part.to(memory_format=torch.channels_last)
+            converted += 1
+    return converted
 
 
 def lite_package_file(variant: str) -> Path:
