@@ -9,6 +9,7 @@ import torch
 import torch.nn.functional as F
 
 from upright.models import build_network
+from upright.models.blocks import LonPad, lon_pad
 from upright.models.efficientnet import (
     LITE_VARIANTS,
     EfficientNetLite,
@@ -44,21 +45,29 @@ def test_circular_padding_wraps_longitude_only() -> None:
     assert padded[0, 0, :2].abs().sum() == 0 and padded[0, 0, -2:].abs().sum() == 0  # zeros in latitude
 
 
-@pytest.mark.parametrize(("kernel", "stride"), [(3, 1), (5, 1), (3, 2), (5, 2)])
+@pytest.mark.parametrize(("kernel", "stride"), [(3, 1), (5, 1), (3, 2), (5, 2), (7, 1)])
 @pytest.mark.parametrize("channels_last", [False, True])
 def test_circular_padding_equals_wrap_then_pad_in_either_layout(kernel: int, stride: int, channels_last: bool) -> None:
-    # the single-pass padding against the two-step reference (wrap in longitude by a cat, then zeros in latitude)
+    # the single-pass padding (SamePad, and LonPad of the ConvNeXt blocks) against the two-step reference: wrap in
+    # longitude by a cat, then zeros in latitude; values, gradients and the memory layout
     torch.manual_seed(0)
     x = torch.randn(2, 3, 8, 16)
     if channels_last:
         x = x.contiguous(memory_format=torch.channels_last)
+    x.requires_grad_(True)
     pad = SamePad(kernel, stride, circular=True)
     top, bottom = pad._split(8)
     left, right = pad._split(16)
     reference = F.pad(torch.cat([x[..., 16 - left :], x, x[..., :right]], dim=-1), (0, 0, top, bottom))
-    padded = pad(x)
-    torch.testing.assert_close(padded, reference, rtol=0, atol=0)
-    assert padded.is_contiguous(memory_format=torch.channels_last) == channels_last  # the layout is kept
+    weights = torch.randn_like(reference)
+    for padded in (pad(x), LonPad(kernel // 2)(x) if stride == 1 else lon_pad(x, top, bottom, left, right)):
+        torch.testing.assert_close(padded, reference, rtol=0, atol=0)
+        assert padded.is_contiguous(memory_format=torch.channels_last) == channels_last  # the layout is kept
+        (grad,) = torch.autograd.grad((padded * weights).sum(), x)
+        (expected,) = torch.autograd.grad((reference * weights).sum(), x, retain_graph=True)
+        torch.testing.assert_close(grad, expected)
+    with pytest.raises(ValueError, match="cannot wrap 9 columns of a map 8 wide"):
+        lon_pad(torch.zeros(1, 1, 4, 8), 0, 0, 9, 9)
 
 
 def test_channels_last_encoder_computes_the_same_maps() -> None:

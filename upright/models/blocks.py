@@ -20,6 +20,7 @@ __all__ = [
     "LayerNorm2d",
     "LonPad",
     "conv3x3",
+    "lon_pad",
     "pad",
 ]
 
@@ -44,6 +45,32 @@ class LayerNorm2d(nn.LayerNorm):
         return x.permute(0, 3, 1, 2)
 
 
+def lon_pad(x: Tensor, top: int, bottom: int, left: int, right: int) -> Tensor:
+    """A B×C×H×W map padded for a convolution on an ERP: wrapped around in longitude (``left`` columns from the
+    right edge, ``right`` from the left), zeros in latitude (``top`` and ``bottom`` rows) → B×C×(H+t+b)×(W+l+r).
+
+    One allocation and one pass over ``x``, in ``x``'s memory format (a cat then a pad writes the map twice and
+    fills it once, and a channels-last network would leave its layout at every padding).
+    """
+    h, w = x.shape[-2:]
+    if max(left, right) > w:
+        raise ValueError(f"lon_pad: cannot wrap {max(left, right)} columns of a map {w} wide")
+    channels_last = x.dim() == 4 and not x.is_contiguous() and x.is_contiguous(memory_format=torch.channels_last)
+    out = torch.empty(
+        (*x.shape[:-2], h + top + bottom, w + left + right),
+        dtype=x.dtype,
+        device=x.device,
+        memory_format=torch.channels_last if channels_last else torch.contiguous_format,
+    )
+    out[..., :top, :].zero_()
+    out[..., top + h :, :].zero_()
+    rows = out[..., top : top + h, :]
+    rows[..., left : left + w].copy_(x)
+    rows[..., :left].copy_(x[..., w - left :])
+    rows[..., left + w :].copy_(x[..., :right])
+    return out
+
+
 class LonPad(nn.Module):
     """Pad a B×C×H×W map by ``p`` pixels: wrap left/right (longitude), zeros top/bottom (latitude).
 
@@ -56,9 +83,7 @@ class LonPad(nn.Module):
         self.p = int(p)
 
     def forward(self, x: Tensor) -> Tensor:
-        p = self.p
-        x = torch.cat([x[..., -p:], x, x[..., :p]], dim=-1)  # wrap the seam
-        return F.pad(x, (0, 0, p, p))  # zeros at the poles
+        return lon_pad(x, self.p, self.p, self.p, self.p)
 
     def extra_repr(self) -> str:
         return f"p={self.p}"

@@ -27,6 +27,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from upright.models.blocks import lon_pad
 from upright.models.pretrained import state_mismatch
 
 __all__ = [
@@ -104,23 +105,7 @@ class SamePad(nn.Module):
         left, right = self._split(x.shape[-1])
         if not (self.circular and (left or right)):
             return F.pad(x, (left, right, top, bottom))
-        # one allocation and one pass over x (a cat then a pad would write the map twice and fill it once), in
-        # x's memory format, so that a channels-last encoder stays channels-last
-        h, w = x.shape[-2:]
-        channels_last = x.dim() == 4 and not x.is_contiguous() and x.is_contiguous(memory_format=torch.channels_last)
-        out = torch.empty(
-            (*x.shape[:-2], h + top + bottom, w + left + right),
-            dtype=x.dtype,
-            device=x.device,
-            memory_format=torch.channels_last if channels_last else torch.contiguous_format,
-        )
-        out[..., :top, :].zero_()
-        out[..., top + h :, :].zero_()
-        rows = out[..., top : top + h, :]
-        rows[..., left : left + w].copy_(x)
-        rows[..., :left].copy_(x[..., w - left :])
-        rows[..., left + w :].copy_(x[..., :right])
-        return out
+        return lon_pad(x, top, bottom, left, right)
 
 
 def _bn(channels: int) -> nn.BatchNorm2d:
