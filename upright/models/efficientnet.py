@@ -241,9 +241,10 @@ def channels_last_encoders(module: nn.Module) -> int:
 
     The same function (outputs equal up to float rounding): oneDNN's depthwise and 1×1 convolutions run faster
     on channels-last maps, and an encoder with channels-last weights makes its maps channels-last from the stem
-    on, whatever the input's layout (:class:`SamePad` keeps the layout). Measured on the shipped refiner (8
-    copies at 256×512, batch norms folded, 2 CPU cores): with the single-pass padding about 2–3× faster
-    (docs/benchmarks.md).
+    on, whatever the input's layout (:func:`upright.models.blocks.lon_pad` keeps the layout). For inference:
+    with the single-pass padding and the in-place activations, ``upright predict`` runs the default 2.0× faster
+    on 2 CPU cores (12 panoramas of 512×1024, 17.5 → 8.6 s, the same answers to 10⁻⁴°); a training step gains
+    0.97–1.11× (sweeps/results/inference_speed/).
     """
     converted = 0
     for part in module.modules():
