@@ -429,7 +429,9 @@ def test_benchmark_real_scores_every_image_of_several_folders(tmp_path) -> None:
     assert any(r["pitch"] is not None for r in records)
     args.per_sample, args.ranges = None, "20"
     # the calibration fit gives the refining network's unrefined answers a curve of their own
-    args.rows, args.fit_calibration = "network:e8r1", str(tmp_path / "calibration.json")
+    from upright.methods.calibration import network_row
+
+    args.rows, args.fit_calibration = network_row(), str(tmp_path / "calibration.json")
     run(args)
     curves = Calibration.load(tmp_path / "calibration.json").curves
     assert {"network", "network_initial"} <= set(curves) and curves["network_initial"].samples == 1

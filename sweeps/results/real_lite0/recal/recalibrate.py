@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from upright.benchmarks.real import reliability
-from upright.methods.calibration import Calibration, calibration_from_records
+from upright.methods.calibration import Calibration, calibration_from_records, network_row
 
 HERE = Path(__file__).resolve().parent
 CAP = 0.5  # the hybrid's far_confidence: a weak or far line answer is capped there whatever its curve says
@@ -74,7 +74,7 @@ def main() -> None:
             if name.startswith("network_two_view"):
                 fitted.curves[name] = curve
         fitted.description = (
-            f"fitted on {len(records)} out-of-fold answers of all three folds (network:e8r1 and default rows; "
+            f"fitted on {len(records)} out-of-fold answers of all three folds ({network_row()} and default rows; "
             f"{args.records.resolve().relative_to(Path.cwd().resolve())}); network_two_view and "
             "network_two_view_initial on their own network:e1r1 rows (sweeps/results/two_view/oof/)"
         )
