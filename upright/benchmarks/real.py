@@ -46,7 +46,7 @@ from upright.methods import Calibration, build_method, method_config
 from upright.methods.calibration import calibration_from_records
 from upright.methods.names import READOUTS
 
-DEFAULT_ROWS = "network:e1r0,network:e8r0,network:e1r1,network:e8r1,network:e8r2,vp,hybrid:e1r0,default"
+DEFAULT_ROWS = "network:e1r0,network:e8r0,network:e1r1,network:e8r1,vp,hybrid:e1r0,default"
 CONFIDENCE_BINS = (0.0, 0.5, 0.7, 0.8, 0.9, 1.0)
 
 
