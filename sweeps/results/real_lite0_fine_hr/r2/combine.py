@@ -3,7 +3,8 @@
 the repository root:
 
     python sweeps/results/real_lite0_fine_hr/r2/combine.py     # → three_folds.jsonl here
-    python sweeps/results/real_lite0/recal/recalibrate.py --records sweeps/results/real_lite0_fine_hr/r2/three_folds.jsonl
+    python sweeps/results/real_lite0/recal/recalibrate.py \
+        --records sweeps/results/real_lite0_fine_hr/r2/three_folds.jsonl
 """
 
 import json
