@@ -309,7 +309,10 @@ class Corrector:
     def finish(self, image: np.ndarray, estimate: Any, *, return_image: bool = True) -> Prediction:
         """The :class:`Prediction` of an answered estimate: rotation, up vector and (optionally) the upright image."""
         pitch, roll = float(estimate.pitch), float(estimate.roll)
-        rotation = rotation_matrix(pitch, roll).double().numpy()
+        # in double precision, so that ``up`` (float64) is its third column to rounding
+        rotation = rotation_matrix(
+            torch.tensor(pitch, dtype=torch.float64), torch.tensor(roll, dtype=torch.float64)
+        ).numpy()
         upright = None
         if return_image:
             upright = (

@@ -56,7 +56,8 @@ class Estimate:
     @classmethod
     def from_angles(cls, pitch: float, roll: float, **kwargs: Any) -> Estimate:
         """An estimate of (pitch, roll), degrees."""
-        up = up_vector(float(pitch), float(roll)).double().numpy()
+        up = up_vector(torch.tensor(float(pitch), dtype=torch.float64), torch.tensor(float(roll), dtype=torch.float64))
+        up = up.numpy()
         return cls(up=up, pitch=float(pitch), roll=float(roll), **kwargs)
 
     @classmethod

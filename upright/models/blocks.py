@@ -55,6 +55,9 @@ def lon_pad(x: Tensor, top: int, bottom: int, left: int, right: int) -> Tensor:
     h, w = x.shape[-2:]
     if max(left, right) > w:
         raise ValueError(f"lon_pad: cannot wrap {max(left, right)} columns of a map {w} wide")
+    if torch.jit.is_tracing():  # (the ONNX exporter traces)
+        # a traced graph does not follow writes into views of a fresh tensor: the two-step form, the same values
+        return F.pad(torch.cat([x[..., w - left :], x, x[..., :right]], dim=-1), (0, 0, top, bottom))
     channels_last = x.dim() == 4 and not x.is_contiguous() and x.is_contiguous(memory_format=torch.channels_last)
     out = torch.empty(
         (*x.shape[:-2], h + top + bottom, w + left + right),
