@@ -8,6 +8,9 @@ defaults:
   - _self_
 source:
   trainable: ${paths.root_dir}/../shared/data/real_panoramas_train*
+  # a levels file (`upright level '<trainable>' --out FILE`): train on each listed file rotated by its residual
+  # tilt, the labels then measured from the level scene (upright/data/levels.py); null = the files as they are
+  levels: null
 train:
   parts:
     real:
@@ -17,6 +20,7 @@ train:
       cache: true
       cv_folds: ${data.source.cv_folds}
       cv_fold: ${data.source.cv_fold}
+      levels: ${data.source.levels}
   repeats:
     synthetic: 0
     real_train: 0

@@ -22,6 +22,7 @@ COMMANDS = {
     "export": ("upright.cli.export", "export a checkpoint's angle path and full model to ONNX or TorchScript"),
     "report": ("upright.report.cli", "paper-layout tables (Markdown, CSV, HTML) and plots of a multirun"),
     "ship-weights": ("upright.cli.ship", "turn a training checkpoint into a small weights file for the package"),
+    "level": ("upright.cli.level", "read the residual tilt of upright training panoramas into a levels file"),
     "reproduce-weights": ("upright.cli.reproduce", "make the shipped model again, every training of it, into OUT"),
 }
 # 'upright benchmark TARGET': target → (module, one-line help).

@@ -27,6 +27,7 @@ from upright.data.io import (
     load_panorama,
     resize_panorama,
 )
+from upright.data.levels import level_key, levelled, read_levels
 from upright.data.official import load_official_lut, official_lut_angles
 from upright.data.tilts import TiltSampler
 from upright.geometry import upright_lut
@@ -241,6 +242,10 @@ class FolderPanoramas(PanoramaDataset):
         cv_folds, cv_fold: k-fold cross-validation over this folder (:func:`upright.data.io.cross_validation_folds`):
             with ``cv_folds`` ≥ 2, train without fold ``cv_fold``; 0 (the default) keeps every file. ``upright
             benchmark real --split fold:K/N`` scores the held-out fold.
+        levels: a levels file (``upright level ROOT --out FILE``, :mod:`upright.data.levels`): each file it names
+            is rotated once by its residual tilt as it is read (:func:`upright.data.levels.levelled`), so the
+            labels are relative to the level scene rather than to the camera's own idea of level; files it
+            does not name are used as they are.
     """
 
     def __init__(
@@ -254,15 +259,22 @@ class FolderPanoramas(PanoramaDataset):
         cache: bool = False,
         cv_folds: int = 0,
         cv_fold: int = 0,
+        levels: str | Path | None = None,
     ) -> None:
         super().__init__(height, tilts)
         self.cache: dict[int, np.ndarray] | None = {} if cache else None
         self.roots = expand_roots(root)
         self.root = self.roots[0] if len(self.roots) == 1 else Path(str(root))
         files = []
+        residuals = read_levels(levels) if levels else {}
+        self.levels: dict[Path, tuple[float, float]] = {}
         for folder in self.roots:  # folds are dealt per folder, as `upright benchmark real --split fold:K/N` does
             found = find_images(folder)
-            files += cross_validation_files(found, int(cv_folds), int(cv_fold), keep="train") if cv_folds else found
+            kept = cross_validation_files(found, int(cv_folds), int(cv_fold), keep="train") if cv_folds else found
+            files += kept
+            self.levels.update({p: residuals[k] for p in kept if (k := level_key(p, folder)) in residuals})
+        if levels:
+            log.info("%s: levelling %d of the %d files under %s", levels, len(self.levels), len(files), root)
         if split_file is not None:
             if len(self.roots) > 1:
                 raise ValueError(f"{root}: a split file selects within one folder, not {len(self.roots)}")
@@ -303,7 +315,11 @@ class FolderPanoramas(PanoramaDataset):
             if self.cache is not None and candidate in self.cache:
                 return self.cache[candidate], candidate
             try:
-                image = load_panorama(self.files[candidate], self.height)
+                path = self.files[candidate]
+                if path in self.levels:
+                    image = levelled(load_panorama(path), *self.levels[path], self.height)
+                else:
+                    image = load_panorama(path, self.height)
                 if self.cache is not None:
                     self.cache[candidate] = image
                 return image, candidate
