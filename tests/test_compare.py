@@ -110,6 +110,10 @@ def test_compare_pairs_two_files_and_two_rows_of_one(tmp_path) -> None:
         load_per_sample(str(both))
     with pytest.raises(ValueError, match="no row 'hybrid'"):
         load_per_sample(f"{both}:hybrid")
+    # a comma list whose :ROW is given for its last file only would compare the first file's default row
+    _write(a, [(row, n, k, 30, s, 3.0) for row in ("default", "vp") for n, k in samples for s in (0, 1)])
+    with pytest.raises(ValueError, match=r"side A mixes rows \['default', 'vp'\]"):
+        compare(f"{a},{a}:vp", f"{b}:default,{b}:default")
 
 
 def test_compare_names_the_file_and_the_problem(tmp_path) -> None:

@@ -161,7 +161,9 @@ def load_per_sample(spec: str) -> tuple[str, dict[tuple, dict[str, Any]]]:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "a", help="per-sample file (upright benchmark real --per-sample), optionally FILE:ROW; several: comma-separated"
+        "a",
+        help="per-sample file (upright benchmark real --per-sample), optionally FILE:ROW; several: comma-separated, "
+        "each with its :ROW",
     )
     parser.add_argument("b", help="the other side, compared as b − a (as many files as a, paired in order)")
     parser.add_argument("--resamples", type=int, default=2000, help="bootstrap draws")
@@ -212,6 +214,10 @@ def compare(a_side: str, b_side: str, *, resamples: int = 2000, level: float = 0
         b.update({(*key, pair): record for key, record in samples_b.items()})
         names_a.append(name_a)
         names_b.append(name_b)
+    for side, names in (("A", names_a), ("B", names_b)):
+        # `A.jsonl,B.jsonl:ROW` names ROW for B only; A would silently fall back to its default row.
+        if len(rows := {name.split(":", 1)[1] for name in names}) > 1:
+            raise ValueError(f"side {side} mixes rows {sorted(rows)} ({', '.join(names)}): give every file its :ROW")
     name_a, name_b = ", ".join(names_a), ", ".join(names_b)
     keys = sorted(a, key=lambda k: (k[1], k[3], k[0], k[2]))
     groups: dict[str, list[tuple]] = defaultdict(list)
