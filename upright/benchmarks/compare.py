@@ -200,6 +200,8 @@ def compare(a_side: str, b_side: str, *, resamples: int = 2000, level: float = 0
     a: dict[tuple, dict[str, Any]] = {}
     b: dict[tuple, dict[str, Any]] = {}
     names_a, names_b = [], []
+    rows_a: set[str] = set()
+    rows_b: set[str] = set()
     for pair, (spec_a, spec_b) in enumerate(zip(specs_a, specs_b, strict=True)):
         name_a, samples_a = load_per_sample(spec_a)
         name_b, samples_b = load_per_sample(spec_b)
@@ -214,9 +216,11 @@ def compare(a_side: str, b_side: str, *, resamples: int = 2000, level: float = 0
         b.update({(*key, pair): record for key, record in samples_b.items()})
         names_a.append(name_a)
         names_b.append(name_b)
-    for side, names in (("A", names_a), ("B", names_b)):
+        rows_a.add(next(iter(samples_a.values()))["row"])
+        rows_b.add(next(iter(samples_b.values()))["row"])
+    for side, rows, names in (("A", rows_a, names_a), ("B", rows_b, names_b)):
         # `A.jsonl,B.jsonl:ROW` names ROW for B only; A would silently fall back to its default row.
-        if len(rows := {name.split(":", 1)[1] for name in names}) > 1:
+        if len(rows) > 1:
             raise ValueError(f"side {side} mixes rows {sorted(rows)} ({', '.join(names)}): give every file its :ROW")
     name_a, name_b = ", ".join(names_a), ", ".join(names_b)
     keys = sorted(a, key=lambda k: (k[1], k[3], k[0], k[2]))

@@ -39,7 +39,12 @@ def run(args: argparse.Namespace) -> int:
             text = "declined" if level is None else f"pitch {level.pitch:+.2f}°  roll {level.roll:+.2f}°"
             print(f"{key}: {text}", flush=True)
 
-    settings = LevelSettings(args.height, args.min_confidence, args.max_spread, args.max_residual)
+    settings = LevelSettings(
+        height=args.height,
+        min_confidence=args.min_confidence,
+        max_spread_deg=args.max_spread,
+        max_residual_deg=args.max_residual,
+    )
     try:
         document = estimate_levels(args.root, settings, progress)
     except (FileNotFoundError, ValueError) as error:
