@@ -322,6 +322,7 @@ def test_a_refining_network_method_keeps_its_unrefined_answer() -> None:
     assert "initial_up" not in single.extra
     np.testing.assert_allclose(refined.extra["initial_up"], single.up, atol=1e-9)
     assert 0.0 <= refined.extra["initial_confidence"] <= 1.0 and refined.extra["initial_sigma_deg"] > 0
+    assert refined.extra["refine_move_deg"] == pytest.approx(_angle(refined.up, single.up), abs=1e-6)
 
 
 class BiasedSpotNet(SpotNet):

@@ -267,8 +267,11 @@ def run(args: argparse.Namespace | None = None) -> dict:
     return result
 
 
-#: what a hybrid answer says of its prior, kept in the per-sample records to study confidence rules out of fold
-HYBRID_DIAGNOSTICS = ("line_confidence", "prior_agreement_deg", "prior_turn_deg", "prior_sigma_deg")
+#: what an answer says of how it was reached (a hybrid's line evidence and prior, a refining network's move), kept
+#: in the per-sample records to study confidence rules out of fold
+DIAGNOSTICS = (
+    "line_confidence", "prior_agreement_deg", "prior_turn_deg", "prior_sigma_deg", "refine_move_deg"
+)  # fmt: skip
 
 
 def per_sample_records(
@@ -279,8 +282,8 @@ def per_sample_records(
     initial_errors: list[float | None] | None = None,
 ) -> list:
     """One JSON-ready record per sample of a row: what ``upright benchmark compare`` pairs and scores, with the
-    raw ``score`` behind the confidence (and a refining network's ``initial_score`` / ``initial_error_deg``; a hybrid
-    answer's :data:`HYBRID_DIAGNOSTICS`), from which ``upright benchmark calibrate`` fits confidence curves over
+    raw ``score`` behind the confidence (and a refining network's ``initial_score`` / ``initial_error_deg``; the
+    :data:`DIAGNOSTICS` an answer has), from which ``upright benchmark calibrate`` fits confidence curves over
     several runs (e.g. out-of-fold answers)."""
     records = []
     initial_errors = initial_errors or [None] * len(samples)
@@ -303,7 +306,7 @@ def per_sample_records(
                 "score": None if score is None else float(score),
                 "initial_score": None if initial_score is None else float(initial_score),
                 "initial_error_deg": None if initial_error is None else float(initial_error),
-                **{key: float(estimate.extra[key]) for key in HYBRID_DIAGNOSTICS if key in estimate.extra},
+                **{key: float(estimate.extra[key]) for key in DIAGNOSTICS if key in estimate.extra},
             }
         )
     return records

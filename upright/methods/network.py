@@ -13,7 +13,8 @@
   hardly seen such panoramas), hence the refiner below.
   The unrefined answer is kept in the estimate's ``extra`` (``initial_up``, ``initial_score``,
   ``initial_confidence``, ``initial_sigma_deg``: the calibration curve ``network_initial`` read at the first
-  pass's spread, or the ``network`` curve where a calibration has none). The residual may come from a
+  pass's spread, or the ``network`` curve where a calibration has none; ``refine_move_deg``, the angle between the
+  unrefined and the refined answer). The residual may come from a
   second network (``refiner``): the shipped model has one, itself fine-tuned on nearly upright panoramas.
 
 * **Two-view score** (``ensemble=1``): the answer is the network's on the image alone, as before, but the
@@ -317,6 +318,8 @@ class NetworkMethod(Method):
                 extra["initial_score"] = initial_score
                 extra["initial_confidence"] = float(initial_confidence)
                 extra["initial_sigma_deg"] = float(initial_sigma)
+                cosine = float(np.clip(initial[b] @ ups[b], -1.0, 1.0))
+                extra["refine_move_deg"] = math.degrees(math.acos(cosine))
             results.append(
                 Estimate.from_up(
                     ups[b],
