@@ -24,6 +24,7 @@ group: ${task_name}
 seed: 100
 ckpt_path: null         # a checkpoint of train.py (the network of method=network|hybrid; else the shipped one)
 print_metrics: true
+test_ensemble: null     # the checkpoint's test by K exact rotated copies (as upright predict answers); null keeps its own
 metrics:                # override the checkpoint's metric options (null keeps the checkpoint's)
   fid_weights: null     # local pytorch-fid Inception weights: FID for a checkpoint trained without them
   lpips_path: null      # local LPIPS (VGG, v0.1) weights

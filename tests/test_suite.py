@@ -314,6 +314,39 @@ def test_default_job_is_the_cpu_angle_job():
     assert cfg.model.loss.angle_loss.value == "chord"
 
 
+def test_the_default_job_tests_as_predict_answers_with_the_one_pass_beside_it():
+    assert compose_cfg().model.test_ensemble == 8
+    assert compose_cfg(overrides=["experiment=sun360_imp"]).model.test_ensemble == 1  # the paper's protocol
+
+
+def test_an_ensembled_test_scores_the_ensemble_answer_and_logs_the_one_pass_as_single():
+    from upright.geometry import erp_to_cube, tilt, up_vector_to_angles
+    from upright.methods import NetworkMethod
+    from upright.systems import NetworkSystem
+
+    torch.manual_seed(0)
+    system = NetworkSystem(network={"preset": "tiny", "img_height": 64}, test_ensemble=4).eval()
+    angles = torch.tensor([[20.0, -10.0], [-35.0, 5.0]])
+    erp = tilt(torch.rand(2, 3, 64, 128), angles[:, 0], angles[:, 1])
+    batch = {"erp": erp, "cube": erp_to_cube(erp, 32), "angles": angles, "lut": torch.zeros(2, 3, 64, 128),
+             "upright": erp, "index": torch.tensor([0, 1])}  # fmt: skip
+    logged: dict = {}
+    system.log = lambda *args, **kwargs: None
+    system.log_dict = lambda values, **kwargs: logged.update(values)
+    system.on_test_epoch_start()
+    with torch.no_grad():
+        system._evaluate(batch, 0, "test")
+        single = system(erp, batch["cube"])["angles"]
+        ups, _ = NetworkMethod(network=system.net, ensemble=4).ensemble_up(erp)
+    expected = up_vector_to_angles(torch.as_tensor(ups)).float()
+    torch.testing.assert_close(torch.cat(system.angle_metrics["test"].pred).float(), expected, atol=1e-4, rtol=0)
+    torch.testing.assert_close(torch.cat(system.single_metrics.pred).float(), single.float())
+    assert (expected - single).abs().max() > 1e-3  # the two answers differ, so the test tells them apart
+    system._log_metrics("test")
+    assert {"test/up/median", "test/single/up/median", "test/single/up/acc@2"} <= set(logged)
+    assert not any(k.startswith("test/single/up@") for k in logged)  # the one pass: headline keys only
+
+
 FDR_CASES = [f"experiment={name}" for name in ("sun360_imp", "sun360_exp", "m3d_imp", "m3d_exp", "synthetic_cpu")]
 FDR_CASES += [f"ablation={table} {group}={row}" for table, (group, rows) in sorted(TABLES.items()) for row in rows]
 

@@ -184,6 +184,7 @@ class ModelSchema:
     metrics: MetricsSchema = field(default_factory=MetricsSchema)
     sample_every_n_val_steps: int = 50
     num_samples: int = 4
+    test_ensemble: int = 1
 
 
 def register_configs() -> None:

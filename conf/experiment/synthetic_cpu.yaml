@@ -14,6 +14,9 @@ defaults:
   - override /task: angle
   - override /branches: convnext_cp_hfm_ca
   - _self_
+model:
+  test_ensemble: 8         # test as `upright predict` answers: rotation ensembling over 8 exact copies
+                           # (test/single/* keeps the one pass); training and validation are unchanged
 data:
   height: 64
   batch_size: 32

@@ -21,11 +21,14 @@ from upright.systems.network import plain
 log = logging.getLogger(__name__)
 
 
-def load_system(ckpt_path: str | Path, map_location: str = "cpu", metrics: dict | None = None):
+def load_system(
+    ckpt_path: str | Path, map_location: str = "cpu", metrics: dict | None = None, test_ensemble: int | None = None
+):
     """The :class:`~upright.systems.NetworkSystem` of a checkpoint; raises FileNotFoundError naming a missing file.
 
     ``metrics`` overrides the checkpoint's metric options (e.g. ``fid_weights``, ``lpips_path``: FID and LPIPS
-    can be scored for a checkpoint trained without them).
+    can be scored for a checkpoint trained without them); ``test_ensemble`` its test's rotation ensemble
+    (``None`` keeps the checkpoint's).
     """
     import torch
 
@@ -39,6 +42,8 @@ def load_system(ckpt_path: str | Path, map_location: str = "cpu", metrics: dict 
     if overrides:
         saved = torch.load(path, map_location="cpu", weights_only=True).get("hyper_parameters", {})
         kwargs["metrics"] = {**dict(saved.get("metrics") or {}), **overrides}
+    if test_ensemble is not None:
+        kwargs["test_ensemble"] = int(test_ensemble)
     return NetworkSystem.load_from_checkpoint(str(path), map_location=map_location, weights_only=True, **kwargs)
 
 
@@ -61,7 +66,9 @@ def run(cfg: DictConfig) -> dict[str, float]:
     fresh_job_logging()
     output_dir = prepare_run_dir(cfg, job_type="eval")
     if method_cfg is None:
-        model = load_system(cfg.ckpt_path, metrics=plain(cfg.get("metrics") or {}))
+        model = load_system(
+            cfg.ckpt_path, metrics=plain(cfg.get("metrics") or {}), test_ensemble=cfg.get("test_ensemble")
+        )
         expected = model.hparams.network.get("img_height")
         if expected is not None and cfg.data.height != expected:
             raise ValueError(

@@ -54,18 +54,20 @@ def yaw_and_flip(
     """Label-free geometric augmentation: rotate each panorama about the vertical axis by a random whole
     number of columns (``yaw``) and mirror it left-right with probability ``flip``.
 
-    Both are column permutations, applied as one ``index_select`` per image (any dtype: do it on uint8).
+    Both are column permutations: output column j is input column (j − s) mod w, read right to left when
+    mirrored. Applied as two slice copies per image (a mirrored image is flipped first, which turns its shift
+    to −s): memory copies, an order of magnitude faster than a gather on the CPU. Any dtype: do it on uint8.
     """
     b, w = images.shape[0], images.shape[-1]
     shifts = torch.randint(0, w, (b,), generator=generator) if yaw else torch.zeros(b, dtype=torch.long)
     flips = torch.rand(b, generator=generator) < flip
     out = torch.empty_like(images)
-    columns = torch.arange(w)
     for k in range(b):
-        source = (columns - shifts[k]) % w
-        if flips[k]:
-            source = source.flip(0)
-        torch.index_select(images[k], -1, source.to(images.device), out=out[k])
+        shift, source = int(shifts[k]), images[k]
+        if flips[k]:  # flip(roll(x, s)) = roll(flip(x), −s)
+            shift, source = (w - shift) % w, source.flip(-1)
+        out[k, ..., shift:] = source[..., : w - shift]
+        out[k, ..., :shift] = source[..., w - shift :]
     return out
 
 

@@ -241,9 +241,10 @@ class NetworkMethod(Method):
         angles = outputs["angles"] if self.readout == "angle" else angles_from_lut(outputs["lut"].float())
         return up_vector(angles[:, 0].float(), angles[:, 1].float()).double().cpu()
 
-    def _ensemble_up(self, erp: Tensor) -> tuple[np.ndarray, np.ndarray]:
-        """(B×3 robust-mean up vectors, B spreads in degrees) of B×3×h×2h inputs; with ``ensemble=1`` and
-        ``two_view``, the image's own answer and its disagreement with the second view (degrees)."""
+    def ensemble_up(self, erp: Tensor) -> tuple[np.ndarray, np.ndarray]:
+        """(B×3 robust-mean up vectors, B spreads in degrees) of B×3×h×2h float inputs in [0, 1] (no refinement);
+        with ``ensemble=1`` and ``two_view``, the image's own answer and its disagreement with the second view
+        (degrees)."""
         if self.ensemble == 1 and self.two_view:
             shift, mirrored, q = copy_rotations(4, erp.shape[-1])[TWO_VIEW_COPY]
             ups = self._up(torch.cat([erp, _apply_copy(erp, shift, mirrored)])).numpy().reshape(2, erp.shape[0], 3)
@@ -278,14 +279,14 @@ class NetworkMethod(Method):
         h = self.img_height
         with torch.no_grad():
             erp = self._as_float(images, h, self.device)
-            ups, spreads = self._ensemble_up(erp)
+            ups, spreads = self.ensemble_up(erp)
             initial, initial_spreads = ups.copy(), spreads.copy()
             steps = []
             if self.refine_steps:
                 fine = self._as_float(images, 4 * h, self.device)
                 refiner = self.refiner
                 for _ in range(self.refine_steps):
-                    residual, spreads = refiner._ensemble_up(refiner._corrected_inputs(fine, ups))
+                    residual, spreads = refiner.ensemble_up(refiner._corrected_inputs(fine, ups))
                     rotations = rotation_matrix(*up_vector_to_angles(torch.as_tensor(ups)).unbind(-1)).numpy()
                     new = np.einsum("bij,bj->bi", rotations, residual)
                     steps.append(np.degrees(np.arccos(np.clip((new * ups).sum(-1), -1.0, 1.0))))

@@ -18,7 +18,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from upright.geometry import correct, sample_directions
+from upright.geometry import correct, sample_directions, up_vector_to_angles
 from upright.losses import UprightLoss
 from upright.metrics import FID, AngleMetrics, ImageMetrics, LPIPSMetric
 from upright.metrics.records import gather_samples, sample_ids, unique_samples, write_predictions
@@ -26,6 +26,8 @@ from upright.models import build_network
 
 log = logging.getLogger(__name__)
 SPLITS = ("val", "test")
+#: the one pass's keys logged as ``test/single/<key>`` beside an ensembled test (``test_ensemble`` > 1)
+SINGLE_KEYS = ("up/median", "up/mean", "up/acc@2", "up/acc@5", "angle/median", "angle/acc@5")
 
 
 def plain(value: Any) -> Any:
@@ -61,6 +63,10 @@ class NetworkSystem(L.LightningModule):
         sample_every_n_val_steps: save a tilted / predicted / ground-truth image strip every N validation
             batches (0 disables).
         num_samples: images per strip.
+        test_ensemble: K > 1 scores the test split's angles as ``upright predict`` answers by default: rotation
+            ensembling over K exact copies (:class:`upright.methods.NetworkMethod`, no refinement), so ``test/*``
+            holds that answer's metrics and ``test/single/*`` the headline keys (:data:`SINGLE_KEYS`) of the one
+            pass; 1 (the default, the paper's protocol) scores the one pass. Validation is always one pass.
     """
 
     def __init__(
@@ -73,6 +79,7 @@ class NetworkSystem(L.LightningModule):
         metrics: Mapping[str, Any] | None = None,
         sample_every_n_val_steps: int = 50,
         num_samples: int = 4,
+        test_ensemble: int = 1,
     ) -> None:
         super().__init__()
         network, loss = plain(network or {}), plain(loss or {})
@@ -88,8 +95,11 @@ class NetworkSystem(L.LightningModule):
                 "metrics": metrics,
                 "sample_every_n_val_steps": sample_every_n_val_steps,
                 "num_samples": num_samples,
+                "test_ensemble": int(test_ensemble),
             }
         )
+        if test_ensemble < 1:
+            raise ValueError(f"test_ensemble must be at least 1, got {test_ensemble}")
         # None means "the preset's default" (typed config schema, upright/config.py).
         self.net = build_network(**{k: v for k, v in network.items() if v is not None})
         self.criterion = UprightLoss(**loss)
@@ -102,6 +112,8 @@ class NetworkSystem(L.LightningModule):
         # FID / LPIPS are built only for the test split (they are slow) and only with local weights.
         self.fid = FID(prefix="test", weights_path=metrics.get("fid_weights"))
         self.lpips = LPIPSMetric(prefix="test", path=metrics.get("lpips_path"))
+        if test_ensemble > 1:  # the one pass beside the ensemble's answer: overall errors only
+            self.single_metrics = AngleMetrics(prefix="test/single", ranges=(), decimals=metrics.get("decimals"))
 
     # -- forward ----------------------------------------------------------------------------------------
     def forward(self, erp: Tensor, cube: Tensor) -> dict[str, Tensor]:
@@ -132,7 +144,11 @@ class NetworkSystem(L.LightningModule):
         self.log_dict({f"{split}/loss/{k}": v for k, v in terms.items()}, batch_size=size)
         self.log(f"{split}/loss", terms["total"], prog_bar=split == "val", batch_size=size)
         if "angles" in outputs:
-            self.angle_metrics[split].update(outputs["angles"].float(), batch["angles"], batch.get("index"))
+            answer = outputs["angles"].float()
+            if split == "test" and self.hparams.test_ensemble > 1:
+                self.single_metrics.update(answer, batch["angles"], batch.get("index"))
+                answer = self._ensemble_angles(batch["erp"])
+            self.angle_metrics[split].update(answer, batch["angles"], batch.get("index"))
             if split == "test":
                 self._test_samples += sample_ids(batch)
         generated = self.upright_image(batch["erp"], outputs)
@@ -144,6 +160,14 @@ class NetworkSystem(L.LightningModule):
         every = self.hparams.sample_every_n_val_steps
         if split == "val" and every and batch_idx % every == 0:
             self._save_samples(batch, generated, batch_idx)
+
+    def _ensemble_angles(self, erp: Tensor) -> Tensor:
+        """B×2 (pitch, roll) of the rotation ensemble over ``test_ensemble`` exact copies of ``erp``."""
+        from upright.methods.network import NetworkMethod
+
+        method = NetworkMethod(network=self.net, ensemble=self.hparams.test_ensemble, device=erp.device)
+        ups, _ = method.ensemble_up(erp)
+        return up_vector_to_angles(torch.as_tensor(ups)).to(erp.device, torch.float32)
 
     @staticmethod
     def upright_image(tilted: Tensor, outputs: Mapping[str, Tensor]) -> Tensor:
@@ -180,6 +204,10 @@ class NetworkSystem(L.LightningModule):
             if metric.update_count:
                 values.update(metric.compute())
             metric.reset()
+        single = getattr(self, "single_metrics", None)
+        if split == "test" and single is not None and single.update_count:
+            values.update({k: v for k, v in single.compute().items() if k.split("/", 2)[-1] in SINGLE_KEYS})
+            single.reset()
         if values:
             self.log_dict({k: v.float() for k, v in values.items()}, sync_dist=False)
 
