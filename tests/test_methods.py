@@ -347,6 +347,20 @@ def test_a_refiner_network_estimates_the_residual_of_the_refinement_steps() -> N
     assert "refiner=" in repr(refined)
 
 
+def test_an_answer_the_refinement_moved_far_is_not_reported_as_sure() -> None:
+    upright = _zenith_dot(64)
+    image = (tilt(upright, 20.0, 10.0)[0].permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    answers = {}
+    for cap in (None, 5.0, 12.0):  # the refiner moves the biased answer by about 8°
+        method = NetworkMethod(network=BiasedSpotNet(64), refine_steps=1, refiner=SpotNet(64), far_move_deg=cap)
+        (answers[cap],) = method.estimate([image])
+    move = answers[None].extra["refine_move_deg"]
+    assert 6.0 < move < 10.0 and answers[None].confidence > 0.6
+    assert answers[5.0].confidence == pytest.approx(0.5)  # moved further than the cap: at most 0.5
+    assert answers[12.0].confidence == pytest.approx(answers[None].confidence)
+    np.testing.assert_allclose(answers[5.0].up, answers[None].up)  # the answer itself is unchanged
+
+
 def test_the_skyline_candidate_can_answer_in_the_hybrid() -> None:
     # A line-less open landscape: with the skyline on, the hybrid answers from it (its support is the arc the
     # boundary covers, not its [0, 1] strength, which never met the support bar); off (the default), the prior.

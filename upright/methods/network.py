@@ -150,6 +150,11 @@ class NetworkMethod(Method):
             its own ``auto`` readout, with the same ensemble). Loaded only when ``refine_steps > 0``.
         two_view: with ``ensemble=1``, score each answer by its disagreement with one exact copy (one more
             forward; the answer itself is unchanged); ``False``: no score (every answer the same confidence).
+        far_move_deg: a refined answer that the refinement steps moved further than this from the unrefined one
+            gets at most ``far_confidence``: the refiner was asked for a residual beyond the tilts it was trained
+            on, and its spread does not know it; ``None`` turns the cap off.
+        far_confidence: that cap (0.5: not below it, so a hybrid's zenith rule, which needs an unsure prior,
+            does not change the answer).
     """
 
     name = "network"
@@ -168,6 +173,8 @@ class NetworkMethod(Method):
         readout: str = "auto",
         refiner: str | Path | torch.nn.Module = "auto",
         two_view: bool = True,
+        far_move_deg: float | None = None,
+        far_confidence: float = 0.5,
     ) -> None:
         from upright.weights import calibration_beside, shipped_refiner, shipped_weights
 
@@ -196,6 +203,8 @@ class NetworkMethod(Method):
         self.ensemble, self.refine_steps = int(ensemble), int(refine_steps)
         self.two_view = bool(two_view) and self.ensemble == 1
         self.generate, self.batch_size = generate, int(batch_size)
+        self.far_move_deg = None if far_move_deg is None else float(far_move_deg)
+        self.far_confidence = float(far_confidence)
         heads = getattr(self.network, "heads", None)
         if isinstance(heads, torch.nn.ModuleDict):
             self.has_angles, self.has_lut, self.has_field = "angle" in heads, "lut" in heads, "field" in heads
@@ -321,6 +330,8 @@ class NetworkMethod(Method):
                 extra["initial_sigma_deg"] = float(initial_sigma)
                 cosine = float(np.clip(initial[b] @ ups[b], -1.0, 1.0))
                 extra["refine_move_deg"] = math.degrees(math.acos(cosine))
+                if self.far_move_deg is not None and extra["refine_move_deg"] > self.far_move_deg:
+                    confidence = min(confidence, self.far_confidence)
             results.append(
                 Estimate.from_up(
                     ups[b],
