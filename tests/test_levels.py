@@ -115,10 +115,12 @@ def test_level_command_writes_and_never_overwrites(tmp_path: Path) -> None:
     folder = tmp_path / "set"
     _write(folder, "off", _tilted(_scene(), *RESIDUAL))
     _write(folder, "blank", np.full((128, 256, 3), 90, np.uint8))
+    (folder / "broken.jpg").write_bytes(b"not a jpeg")
     out = tmp_path / "levels.json"
     assert main(["level", str(folder), "--out", str(out), "--quiet"]) == 0
     document = json.loads(out.read_text())
     assert document["declined"] == ["set/blank"]
+    assert list(document["unreadable"]) == ["set/broken"] and "broken.jpg" in document["unreadable"]["set/broken"]
     assert _angle(read_levels(out)["set/off"], RESIDUAL) < 0.5
     before = out.read_text()
     assert main(["level", str(folder), "--out", str(out), "--quiet"]) == 2

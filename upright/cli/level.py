@@ -2,8 +2,8 @@
 
 Writes a levels file (JSON, :mod:`upright.data.levels`) that ``FolderPanoramas(levels=FILE)`` — in a config,
 ``data.source.levels=FILE`` — uses to train on level images. A file is listed only when the line method's
-readings of it, untilted and tilted, are confident and agree; the rest are listed as declined and trained on as
-they are. An existing output is never written over unless ``--overwrite``.
+readings of it, untilted and tilted, are confident and agree; the rest are listed as declined (or, with the reader's
+message, unreadable) and trained on as they are. An existing output is never written over unless ``--overwrite``.
 """
 
 from __future__ import annotations
@@ -34,8 +34,10 @@ def run(args: argparse.Namespace) -> int:
         return 2
     from upright.data.levels import LevelSettings, estimate_levels
 
-    def progress(key: str, level: object) -> None:
-        if not args.quiet:
+    def progress(key: str, level: object, problem: str | None) -> None:
+        if problem is not None:  # always said: the file is trained on as it is, or fails later
+            print(f"{key}: unreadable: {problem}", file=sys.stderr, flush=True)
+        elif not args.quiet:
             text = "declined" if level is None else f"pitch {level.pitch:+.2f}°  roll {level.roll:+.2f}°"
             print(f"{key}: {text}", flush=True)
 
@@ -52,6 +54,6 @@ def run(args: argparse.Namespace) -> int:
         return 2
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(document, indent=1) + "\n")
-    n, d = len(document["levels"]), len(document["declined"])
-    print(f"wrote {args.out}: {n} of {n + d} files levelled")
+    n, d, u = len(document["levels"]), len(document["declined"]), len(document["unreadable"])
+    print(f"wrote {args.out}: {n} of {n + d + u} files levelled" + (f", {u} unreadable" if u else ""))
     return 0

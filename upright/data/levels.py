@@ -115,32 +115,36 @@ def level_key(path: Path, folder: Path) -> str:
 def estimate_levels(
     root: str | Path,
     settings: LevelSettings | None = None,
-    progress: Callable[[str, Level | None], None] | None = None,
+    progress: Callable[[str, Level | None, str | None], None] | None = None,
 ) -> dict:
     """:func:`estimate_level` for every image under ``root`` (folders, comma-separated, glob patterns as
-    :func:`upright.data.io.expand_roots`); the levels-file document (``levels`` and ``declined`` by key)."""
+    :func:`upright.data.io.expand_roots`); the levels-file document: ``levels`` by key, the ``declined`` keys
+    (weak or inconsistent line evidence) and the ``unreadable`` ones with the reader's message, all trained on as
+    they are. ``progress(key, level, problem)`` is called per file (``problem``: the message of an unreadable one)."""
     settings = settings or LevelSettings()
     levels: dict[str, dict] = {}
     declined: list[str] = []
+    unreadable: dict[str, str] = {}
     for folder in expand_roots(root):
         for path in find_images(folder):
-            key = level_key(path, folder)
+            key, problem, level = level_key(path, folder), None, None
             try:
                 level = estimate_level(load_panorama(path, settings.height), settings)
-            except PanoramaError:
-                level = None
-            if level is None:
-                declined.append(key)
-            else:
+            except PanoramaError as error:
+                problem = unreadable[key] = str(error)
+            if level is not None:
                 levels[key] = asdict(level)
+            elif problem is None:
+                declined.append(key)
             if progress is not None:
-                progress(key, level)
+                progress(key, level, problem)
     return {
         "format": FORMAT,
         "settings": asdict(settings),
         "probe_tilts": [list(t) for t in PROBE_TILTS],
         "levels": levels,
         "declined": declined,
+        "unreadable": unreadable,
     }
 
 
