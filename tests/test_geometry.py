@@ -20,6 +20,7 @@ from upright.geometry import (
     from_column_frames,
     lut_rotation,
     rotation_matrix,
+    rotation_matrix_double,
     rotation_to_angles,
     sample_directions,
     tilt,
@@ -75,6 +76,8 @@ def test_rotation_is_eq17_and_orthonormal(pitch, roll):
     np.testing.assert_allclose(rotation_to_angles(rotation).numpy(), [pitch, roll], atol=1e-9)
     up = up_vector(torch.tensor(pitch, dtype=torch.float64), torch.tensor(roll, dtype=torch.float64))
     np.testing.assert_allclose(up_vector_to_angles(up * 3.0).numpy(), [pitch, roll], atol=1e-6)
+    double = rotation_matrix_double(pitch, roll)  # one answer's rotation, float64 numpy
+    assert double.dtype == np.float64 and np.allclose(double, numpy_rotation(pitch, roll), atol=1e-12)
 
 
 def test_rotation_identity_and_broadcasting():

@@ -32,7 +32,7 @@ import torch
 from torch import Tensor
 
 from upright.data.io import MIN_HEIGHT, PanoramaError, check_panorama_shape, read_rgb, resize_panorama
-from upright.geometry import correct_uint8, rotation_matrix
+from upright.geometry import correct_uint8, rotation_matrix_double
 from upright.methods.base import Method
 from upright.methods.names import DECLINED
 from upright.models.checkpoint import describe_network, load_checkpoint, resolve_device
@@ -309,10 +309,7 @@ class Corrector:
     def finish(self, image: np.ndarray, estimate: Any, *, return_image: bool = True) -> Prediction:
         """The :class:`Prediction` of an answered estimate: rotation, up vector and (optionally) the upright image."""
         pitch, roll = float(estimate.pitch), float(estimate.roll)
-        # in double precision, so that ``up`` (float64) is its third column to rounding
-        rotation = rotation_matrix(
-            torch.tensor(pitch, dtype=torch.float64), torch.tensor(roll, dtype=torch.float64)
-        ).numpy()
+        rotation = rotation_matrix_double(pitch, roll)  # ``up`` (float64) is its third column to rounding
         upright = None
         if return_image:
             upright = (

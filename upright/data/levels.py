@@ -31,7 +31,7 @@ import numpy as np
 import torch
 
 from upright.data.io import PanoramaError, expand_roots, find_images, load_panorama, resize_panorama
-from upright.geometry import correct, rotation_matrix, tilt, up_vector_to_angles
+from upright.geometry import correct, rotation_matrix_double, tilt, up_vector_to_angles
 
 FORMAT = "upright-levels/1"
 #: the tilted copies (pitch, roll in degrees) whose readings must agree with the untilted file's
@@ -95,8 +95,8 @@ def estimate_level(
         result = estimate_up(view)
         if result is None or result.confidence < settings.min_confidence:
             return None
-        back = rotation_matrix(torch.tensor(pitch, dtype=torch.float64), torch.tensor(roll, dtype=torch.float64))
-        readings.append(back.numpy().T @ np.asarray(result.up, dtype=np.float64))
+        back = rotation_matrix_double(pitch, roll)
+        readings.append(back.T @ np.asarray(result.up, dtype=np.float64))
         confidences.append(float(result.confidence))
     mean = np.sum(readings, axis=0)
     mean /= np.linalg.norm(mean)

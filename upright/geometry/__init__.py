@@ -20,6 +20,7 @@ from upright.geometry.cube import cube_face_directions, cube_to_erp, erp_to_cube
 from upright.geometry.rotation import (
     nearest_rotation,
     rotation_matrix,
+    rotation_matrix_double,
     rotation_to_angles,
     up_vector,
     up_vector_to_angles,
@@ -55,6 +56,7 @@ __all__ = [
     "lut_rotation",
     "nearest_rotation",
     "rotation_matrix",
+    "rotation_matrix_double",
     "rotation_to_angles",
     "sample_directions",
     "tilt",

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import torch
 from torch import Tensor
 
@@ -55,6 +56,14 @@ def rotation_to_angles(rotation: Tensor) -> Tensor:
     pitch = torch.atan2(-rotation[..., 2, 0], rotation[..., 0, 0])
     roll = torch.atan2(-rotation[..., 1, 2], rotation[..., 1, 1])
     return torch.rad2deg(torch.stack([pitch, roll], -1))
+
+
+def rotation_matrix_double(pitch: float, roll: float) -> np.ndarray:
+    """R(p, r) of one answer (degrees) as a float64 numpy 3×3 array, so that its third column is the answer's
+    up vector to rounding (an answer's ``up``, the rotation a prediction reports)."""
+    return rotation_matrix(
+        torch.tensor(float(pitch), dtype=torch.float64), torch.tensor(float(roll), dtype=torch.float64)
+    ).numpy()
 
 
 def up_vector(pitch: Angle, roll: Angle) -> Tensor:

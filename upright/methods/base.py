@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from upright.geometry import up_vector, up_vector_to_angles
+from upright.geometry import rotation_matrix_double, up_vector_to_angles
 from upright.methods.names import DECLINED  # noqa: F401  (re-exported: its old home)
 
 
@@ -56,8 +56,7 @@ class Estimate:
     @classmethod
     def from_angles(cls, pitch: float, roll: float, **kwargs: Any) -> Estimate:
         """An estimate of (pitch, roll), degrees."""
-        up = up_vector(torch.tensor(float(pitch), dtype=torch.float64), torch.tensor(float(roll), dtype=torch.float64))
-        up = up.numpy()
+        up = rotation_matrix_double(pitch, roll)[:, 2]
         return cls(up=up, pitch=float(pitch), roll=float(roll), **kwargs)
 
     @classmethod
