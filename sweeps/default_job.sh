@@ -22,7 +22,9 @@ from pathlib import Path
 run, seed, wall = Path(sys.argv[1]), sys.argv[2], int(sys.argv[3])
 m = json.loads((run / "metrics.json").read_text())
 minutes = m.get("time/train_minutes", float("nan"))
-print(f"seed {seed}: up median {m['test/up/median']:.3f} deg, up acc@2 {m['test/up/acc@2']:.3f}, "
+single = m.get("test/single/up/median")
+one_pass = "" if single is None else f" (one pass {single:.3f})"
+print(f"seed {seed}: up median {m['test/up/median']:.3f} deg{one_pass}, up acc@2 {m['test/up/acc@2']:.3f}, "
       f"train {minutes:.1f} min, wall {wall / 60:.1f} min")
 PY
 done
