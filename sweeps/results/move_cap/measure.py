@@ -2,11 +2,12 @@
 
     python sweeps/results/move_cap/measure.py [--threshold 15] [--cap 0.5]
 
-Inputs (here): ``network_fold{0,1,2}.jsonl`` (the ``network:e8r1`` rows with ``refine_move_deg``) and
-``default_fold{0,1,2}.jsonl`` (the ``default`` rows), each fold scored by its own prior, its levelled refiner and
-curves fitted on the other folds. The cap changes no answer, only confidences: a ``network`` answer, and a default
-answer that kept its prior (``source == "prior"``), moved further than the threshold by the refinement step gets
-at most the cap.
+Inputs: ``network_fold{0,1}.jsonl`` here (the ``network:e8r1`` rows of folds 0 and 1 re-scored for their
+``refine_move_deg``; the same answers as before, to the bit) and ``../levelling/fold{0,1,2}_levelled.jsonl`` (fold
+2's network rows, scored with it, and every fold's ``default`` rows), each fold scored by its own prior, its
+levelled refiner and curves fitted on the other folds. The cap changes no answer, only confidences: a
+``network`` answer, and a default answer that kept its prior (``source == "prior"``), moved further than the
+threshold by the refinement step gets at most the cap.
 """
 
 from __future__ import annotations
@@ -20,8 +21,16 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 
 
+def read(path: Path, row: str) -> list[dict]:
+    return [r for r in map(json.loads, path.read_text().splitlines()) if r["row"] == row]
+
+
 def load(kind: str) -> list[dict]:
-    return [json.loads(line) for k in range(3) for line in (HERE / f"{kind}_fold{k}.jsonl").read_text().splitlines()]
+    levelled = [HERE.parent / "levelling" / f"fold{k}_levelled.jsonl" for k in range(3)]
+    if kind == "default":
+        return [r for path in levelled for r in read(path, "default")]
+    rescored = [HERE / f"network_fold{k}.jsonl" for k in (0, 1)]
+    return [r for path in [*rescored, levelled[2]] for r in read(path, "network:e8r1")]
 
 
 def key(r: dict) -> tuple:

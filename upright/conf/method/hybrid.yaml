@@ -13,7 +13,7 @@ prior:
   batch_size: 16
   readout: auto
   refiner: auto
-  far_move_deg: null       # a refined answer moved further than this (degrees) gets at most confidence 0.5; null = off
+  far_move_deg: 15.0       # a refined answer moved further than this (degrees; the refiner trains on ±15°) gets at most confidence 0.5; null = off
 vp: {}
 max_radius_deg: 45.0
 initial_first: true     # seek the lines around the unrefined ensemble answer first, then the refined one

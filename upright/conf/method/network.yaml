@@ -10,4 +10,4 @@ device: cpu
 batch_size: 16
 readout: auto           # where the up vector is read: auto (the up-field head if any, else the angle head)
 refiner: auto           # network of the refinement steps: auto (the shipped refiner for the shipped model), self, or a file
-far_move_deg: null      # a refined answer moved further than this (degrees) gets at most confidence 0.5; null = off
+far_move_deg: 15.0      # a refined answer moved further than this (degrees; the refiner trains on ±15°) gets at most confidence 0.5; null = off
