@@ -163,10 +163,7 @@ class NetworkSystem(L.LightningModule):
 
     def _ensemble_angles(self, erp: Tensor) -> Tensor:
         """B×2 (pitch, roll) of the rotation ensemble over ``test_ensemble`` exact copies of ``erp``."""
-        from upright.methods.network import NetworkMethod
-
-        method = NetworkMethod(network=self.net, ensemble=self.hparams.test_ensemble, device=erp.device)
-        ups, _ = method.ensemble_up(erp)
+        ups, _ = self._test_method.ensemble_up(erp)
         return up_vector_to_angles(torch.as_tensor(ups)).to(erp.device, torch.float32)
 
     @staticmethod
@@ -183,6 +180,10 @@ class NetworkSystem(L.LightningModule):
 
     def on_test_epoch_start(self) -> None:
         self._test_samples: list[tuple[int, str]] = []
+        if self.hparams.test_ensemble > 1:  # built once per test; it wraps self.net, so it sees these weights
+            from upright.methods.network import NetworkMethod
+
+            self._test_method = NetworkMethod(network=self.net, ensemble=self.hparams.test_ensemble, device=self.device)
 
     def on_test_epoch_end(self) -> None:
         metric = self.angle_metrics["test"]
