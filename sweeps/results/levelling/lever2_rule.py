@@ -12,7 +12,8 @@ old = sys.argv[2] if len(sys.argv) > 2 else "sweeps/results/levelling/fold0_leve
 
 
 def acc2(path: str, row: str) -> tuple[float, int]:
-    errors = [json.loads(line)["error_deg"] for line in open(path) if json.loads(line)["row"] == row]
+    with open(path) as lines:
+        errors = [answer["error_deg"] for answer in map(json.loads, lines) if answer["row"] == row]
     return sum(e <= 2.0 for e in errors) / len(errors), len(errors)
 
 
