@@ -3,8 +3,8 @@ that answered (`source`: manhattan = line evidence, horizon, prior = the network
 
     python sweeps/results/levelling/by_source.py [ANSWERS.jsonl] [ROOTS_GLOB]
 
-Defaults: the three folds of the levelled chain (`three_folds_levelled.jsonl`) and `../shared/data/real_panoramas_train*`
-(only the file names are read, to know each panorama's folder).
+Defaults: the three folds of the levelled chain (`three_folds_levelled.jsonl`) and
+`../shared/data/real_panoramas_train*` (only the file names are read, to know each panorama's folder).
 """
 
 import collections
@@ -15,7 +15,9 @@ import sys
 
 answers = sys.argv[1] if len(sys.argv) > 1 else "sweeps/results/levelling/three_folds_levelled.jsonl"
 roots = sys.argv[2] if len(sys.argv) > 2 else "../shared/data/real_panoramas_train*"
-folder = {os.path.splitext(os.path.basename(f))[0]: os.path.basename(os.path.dirname(f)) for f in glob.glob(f"{roots}/*")}
+folder = {
+    os.path.splitext(os.path.basename(f))[0]: os.path.basename(os.path.dirname(f)) for f in glob.glob(f"{roots}/*")
+}
 counts: dict[tuple, list[int]] = collections.defaultdict(lambda: [0, 0, 0])
 with open(answers) as lines:
     for answer in map(json.loads, lines):
