@@ -2,8 +2,9 @@
 
     python sweeps/results/refiner_res/at_height.py REF.pt HEIGHT OUT.pt
 
-Only ``hyper_parameters.network.img_height`` changes; the weights are the same tensors. The copy is loaded back
-with ``upright.models.checkpoint.load_checkpoint`` (strict) and run once at the new size before it is written.
+Only ``hyper_parameters.network.img_height`` changes; the weights are the same tensors. The written copy is loaded back
+with ``upright.models.checkpoint.load_checkpoint`` (strict) and run once at the new size, so a copy that does not
+load fails here, not in the scoring.
 """
 
 import sys
