@@ -121,6 +121,48 @@ def test_predict_keeps_exif_icc_and_xmp_with_a_level_pose(tmp_path: Path, fmt: s
     assert b"someone" in after.xmp  # the rest of the XMP is kept
 
 
+def test_predict_keeps_16_bits_alpha_and_gray_with_the_metadata(tmp_path: Path) -> None:
+    import cv2
+
+    from upright.data.io import read_pixels, to_rgb_uint8
+    from upright.geometry import correct_uint8
+    from upright.metadata import _png_with_metadata_of
+
+    tilted = tilt(_upright(128), PITCH, ROLL)[0].permute(1, 2, 0).numpy()  # 128×256×3 in [0, 1]
+    noise = np.random.default_rng(0).integers(0, 256, tilted.shape)  # below the 8-bit step
+    deep = np.clip(tilted * 65535 + noise - 128, 0, 65535).astype(np.uint16)
+    # a 16-bit PNG carrying EXIF, ICC and GPano XMP: OpenCV's pixels, the metadata chunks of a Pillow-written photo
+    donor = _photo(tmp_path / "donor.png", _uint8(tilt(_upright(128), PITCH, ROLL)), "PNG").read_bytes()
+    encoded = cv2.imencode(".png", cv2.cvtColor(deep, cv2.COLOR_RGB2BGR))[1].tobytes()
+    inputs = tmp_path / "in"
+    inputs.mkdir()
+    (inputs / "deep.png").write_bytes(_png_with_metadata_of(encoded, donor))
+    before = read_metadata(inputs / "deep.png")
+    assert before.icc_profile and before.exif and b"GPano" in before.xmp  # Pillow reads what the file carries
+    rgba = np.concatenate([_uint8(tilt(_upright(128), PITCH, ROLL)), np.full((128, 256, 1), 200, np.uint8)], axis=2)
+    rgba[:, :40, 3] = 0  # a transparent band
+    Image.fromarray(rgba).save(inputs / "alpha.png")
+    Image.fromarray(_uint8(tilt(_upright(128), PITCH, ROLL))).convert("L").save(inputs / "gray.jpg", quality=95)
+    out = tmp_path / "out"
+    assert main(["predict", str(inputs), "--out", str(out), "--method", "vp", "--quiet"]) == 0
+    records = _records(out)
+    written = read_pixels(records["deep.png"]["output"])
+    assert written.dtype == np.uint16 and written.shape == deep.shape
+    pitch, roll = records["deep.png"]["pitch"], records["deep.png"]["roll"]
+    eight_bit = correct_uint8(to_rgb_uint8(deep, "deep"), pitch, roll)
+    assert np.abs(written / 257.0 - eight_bit).max() <= 1.5  # the same correction, at 16 bits
+    assert (written % 257 != 0).mean() > 0.9
+    after = read_metadata(records["deep.png"]["output"])
+    assert after.icc_profile == before.icc_profile and b"someone" in after.xmp
+    assert float(after.gpano["PosePitchDegrees"]) == 0.0 and float(after.gpano["PoseRollDegrees"]) == 0.0
+    with Image.open(records["deep.png"]["output"]) as image:
+        assert image.getexif()[0x010F] == "Ricoh" and image.getexif()[0x0112] == 1
+    alpha = read_pixels(records["alpha.png"]["output"])
+    assert alpha.shape == (128, 256, 4) and alpha[..., 3].min() == 0 and alpha[..., 3].max() == 200
+    gray = read_pixels(records["gray.jpg"]["output"])
+    assert gray.shape == (128, 256) and gray.dtype == np.uint8
+
+
 # -- --write-pose: the original bytes, the pose in the XMP ---------------------------------------------------------
 def test_write_pose_round_trip_levels_the_panorama_with_upright_geometry(tmp_path: Path) -> None:
     upright = _upright(128)

@@ -103,6 +103,30 @@ def test_uint8_correction_matches_geometry_correct_in_bands() -> None:
     assert np.abs(banded.astype(int) - reference.astype(int)).max() <= 1
 
 
+def test_correction_keeps_the_pixel_format_of_any_array() -> None:
+    """16-bit, float (HDR, unclipped), gray and RGBA arrays are corrected in their own format, by the same maths."""
+    from upright.geometry import correct_array
+
+    float_image = tilt(_upright(1, 64), 20.0, -35.0)  # 1×3×64×128 in [0, 1]
+    reference = correct(float_image, 20.0, -35.0)[0].permute(1, 2, 0).numpy()  # 64×128×3 float
+    rgb = float_image[0].permute(1, 2, 0).numpy()
+    deep = (rgb * 65535 + 0.5).astype(np.uint16)
+    out = correct_array(deep, 20.0, -35.0, band_pixels=128 * 5)
+    assert out.dtype == np.uint16 and out.shape == deep.shape
+    assert np.abs(out / 65535.0 - reference).max() < 2e-4  # 16-bit precision, not 8-bit (1/255 = 4e-3)
+    assert (out % 257 != 0).mean() > 0.9  # the low byte carries information
+    hdr = correct_array(rgb * 40.0, 20.0, -35.0)  # radiance above 1 is not clipped
+    assert hdr.dtype == np.float32 and np.allclose(hdr, reference * 40.0, atol=1e-4)
+    gray = correct_array(deep[..., 1], 20.0, -35.0)
+    assert gray.shape == deep.shape[:2] and np.array_equal(gray, out[..., 1])
+    rgba = np.concatenate([deep, deep[..., :1]], axis=2)
+    corrected = correct_array(rgba, 20.0, -35.0)
+    assert corrected.shape == rgba.shape and np.array_equal(corrected[..., :3], out)
+    assert np.array_equal(corrected[..., 3], out[..., 0])  # alpha is resampled like any channel
+    with pytest.raises(ValueError, match="pixel type"):
+        correct_array(deep.astype(np.int32), 1.0, 2.0)
+
+
 def test_known_angles_give_back_the_upright_image_at_full_resolution() -> None:
     upright = _upright(4, 256)
     angles = [(25.0, -15.0), (-40.0, 30.0)]
@@ -191,11 +215,18 @@ def test_bad_inputs_are_reported_per_file_and_the_rest_is_processed(ckpt, tmp_pa
     }
     for name, problem in problems.items():
         assert problem in records[name]["error"] and name in records[name]["error"], records[name]
-    for name in ("good.png", "gray.png", "rgba.png", "deep.png", "cmyk.jpg"):
+    formats = {  # each output in its input's pixel format, at the full input size
+        "good.png": ((64, 128, 3), np.uint8),
+        "gray.png": ((64, 128), np.uint8),
+        "rgba.png": ((64, 128, 4), np.uint8),
+        "deep.png": ((64, 128, 3), np.uint16),
+        "cmyk.jpg": ((64, 128, 3), np.uint8),  # decoded to RGB
+    }
+    for name, (shape, dtype) in formats.items():
         record = records[name]
         assert "error" not in record, record
         written = cv2.imread(record["output"], cv2.IMREAD_UNCHANGED)
-        assert written.shape == (64, 128, 3) and written.dtype == np.uint8  # RGB 8-bit, full input size
+        assert written.shape == shape and written.dtype == dtype, name
     assert len(records) == 10
     # Only good files: exit code 0.
     again = main(["predict", str(folder / "good.png"), str(folder / "g*.png"), "--out", str(tmp_path / "o2"),

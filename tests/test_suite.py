@@ -133,7 +133,11 @@ def test_run_writes_a_reproducible_run_directory(trained_run):
     assert torch.load(run_dir / "checkpoints" / "last.ckpt", weights_only=True)["global_step"] == 6
     assert (run_dir / "tilts_val.csv").is_file() and (run_dir / "tilts_test.csv").is_file()
     assert OmegaConf.load(run_dir / "config.yaml").seed == 100
-    assert json.loads((run_dir / "run.json").read_text())["git_revision"]
+    info = json.loads((run_dir / "run.json").read_text())
+    assert info["git_revision"]
+    # the machine, since a deterministic run repeats bit for bit only on the same CPU type and torch build
+    assert info["machine"]["torch"] == torch.__version__ and info["machine"]["cpu"]
+    assert info["machine"]["threads"] == torch.get_num_threads()
     assert any((run_dir / "samples").glob("*.jpg"))
     assert (run_dir / "csv" / "metrics.csv").is_file()
 

@@ -31,7 +31,14 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from upright.data.io import MIN_HEIGHT, PanoramaError, check_panorama_shape, read_rgb, resize_panorama
+from upright.data.io import (
+    MIN_HEIGHT,
+    PanoramaError,
+    check_panorama_shape,
+    read_rgb,
+    resize_panorama,
+    to_rgb_uint8,
+)
 from upright.geometry import correct_uint8, rotation_matrix_double
 from upright.methods.base import Method
 from upright.methods.names import DECLINED
@@ -122,24 +129,7 @@ def _as_rgb_uint8(image: np.ndarray | Tensor, name: str) -> np.ndarray:
         if image.ndim != 3 or image.shape[0] not in (1, 3):
             raise PanoramaError(f"{name}: a tensor must be 3×H×W (RGB in [0, 1]), got shape {tuple(image.shape)}")
         image = image.expand(3, -1, -1).permute(1, 2, 0).numpy()
-    image = np.asarray(image)
-    if image.dtype == np.uint16:
-        image = (image.astype(np.float32) / 257.0 + 0.5).astype(np.uint8)
-    elif image.dtype.kind == "f":
-        image = (np.clip(image, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
-    elif image.dtype == np.bool_ or image.dtype.kind not in "ui":
-        raise PanoramaError(f"{name}: unsupported pixel type {image.dtype}")
-    elif image.dtype != np.uint8:
-        image = np.clip(image, 0, 255).astype(np.uint8)
-    if image.ndim == 2:
-        image = image[..., None]
-    if image.ndim != 3 or image.shape[2] not in (1, 3, 4):
-        raise PanoramaError(f"{name}: expected an H×W×3 RGB array, got shape {image.shape}")
-    if image.shape[2] == 1:
-        image = np.repeat(image, 3, axis=2)
-    elif image.shape[2] == 4:
-        image = image[..., :3]
-    return np.ascontiguousarray(image)
+    return np.ascontiguousarray(to_rgb_uint8(image, name))
 
 
 def network_input(image: np.ndarray, height: int) -> np.ndarray:

@@ -216,9 +216,12 @@ def read_metadata(path: str | Path) -> Metadata:
     return Metadata(exif or None, icc or None, xmp or None)
 
 
-def _rgb_profile(icc: bytes | None) -> bytes | None:
-    """The ICC profile when it describes RGB data (a CMYK or gray profile does not fit the 8-bit RGB output)."""
-    return icc if icc is not None and len(icc) >= 20 and icc[16:20] == b"RGB " else None
+def _profile_for(icc: bytes | None, channels: int) -> bytes | None:
+    """The ICC profile when its colour space fits pixels of ``channels`` (RGB for 3 or 4, GRAY for 1): a CMYK
+    JPEG is decoded to RGB, so its profile no longer describes the pixels."""
+    if icc is None or len(icc) < 20:
+        return None
+    return icc if icc[16:20] == (b"GRAY" if channels == 1 else b"RGB ") else None
 
 
 def for_corrected(meta: Metadata, width: int, height: int, source_width: int | None = None) -> Metadata:
@@ -228,7 +231,7 @@ def for_corrected(meta: Metadata, width: int, height: int, source_width: int | N
     orientation of a panorama) and the new pixel size; the raw bytes are kept untouched when nothing changes.
     XMP: GPano ``PosePitchDegrees`` / ``PoseRollDegrees`` 0 where the photo has GPano fields, and its
     ``…Pixels`` fields scaled by ``width / source_width`` when the size changed (``--mode lut``).
-    ICC: kept when it is an RGB profile.
+    ICC: kept (:func:`save_image` drops it where its colour space does not fit the pixels written).
     """
     exif = meta.exif
     if exif:
@@ -260,18 +263,51 @@ def for_corrected(meta: Metadata, width: int, height: int, source_width: int | N
                     except ValueError:
                         continue
         xmp = set_xmp_properties(xmp, props)
-    return replace(meta, exif=exif, icc_profile=_rgb_profile(meta.icc_profile), xmp=xmp)
+    return replace(meta, exif=exif, xmp=xmp)
 
 
-def save_image(path: str | Path, rgb: np.ndarray, meta: Metadata | None = None, quality: int = JPEG_QUALITY) -> Path:
-    """Write uint8 H×W×3 RGB with Pillow, carrying ``meta`` as far as the format can (docs/predict.md):
-    JPEG, WebP and TIFF keep EXIF, ICC and XMP; PNG keeps EXIF (eXIf), ICC (iCCP) and XMP (iTXt); BMP none."""
-    from PIL import Image, PngImagePlugin
+#: what Pillow writes here; 16-bit and float pixels (and other suffixes) go through OpenCV
+PILLOW_SUFFIXES = (".jpg", ".jpeg", ".png", ".webp", ".tif", ".tiff", ".bmp")
+_CHANNELS = (1, 3, 4)  # gray, RGB, RGBA
 
+
+def save_image(path: str | Path, pixels: np.ndarray, meta: Metadata | None = None, quality: int = JPEG_QUALITY) -> Path:
+    """Write H×W (gray), H×W×3 (RGB) or H×W×4 (RGBA) pixels in their own format, carrying ``meta`` as far as the
+    format can (docs/predict.md).
+
+    uint8 goes through Pillow: JPEG, WebP and TIFF keep EXIF, ICC and XMP; PNG keeps EXIF (eXIf), ICC (iCCP)
+    and XMP (iTXt); BMP none. 16-bit and float pixels (which Pillow cannot write in colour) and OpenCV's other
+    formats (EXR, HDR, PFM) go through OpenCV: a PNG then gets the metadata chunks Pillow writes for the same
+    metadata; the other formats keep the pixels only.
+    """
     path = Path(path)
     meta = meta or Metadata()
     suffix = path.suffix.lower()
-    image = Image.fromarray(np.ascontiguousarray(rgb), mode="RGB") if rgb.ndim == 3 else Image.fromarray(rgb)
+    channels = 1 if pixels.ndim == 2 else pixels.shape[2]
+    if channels not in _CHANNELS:
+        raise ValueError(f"{path}: cannot write {channels}-channel images (gray, RGB or RGBA)")
+    meta = replace(meta, icc_profile=None if suffix == ".bmp" else _profile_for(meta.icc_profile, channels))
+    if pixels.dtype != np.uint8 or suffix not in PILLOW_SUFFIXES:
+        data = _opencv_encoded(path, pixels)
+        if suffix == ".png" and (meta.exif or meta.icc_profile or meta.xmp):
+            data = _png_with_metadata_of(data, _pillow_png(meta))
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(data)
+        return path
+    from PIL import Image
+
+    # Pillow reads the mode off the array: L (H×W), RGB (H×W×3), RGBA (H×W×4)
+    image = Image.fromarray(np.ascontiguousarray(pixels if channels > 1 else pixels.reshape(pixels.shape[:2])))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    image.save(path, **_pillow_options(path, meta, quality))
+    return path
+
+
+def _pillow_options(path: Path, meta: Metadata, quality: int) -> dict:
+    """Pillow's ``save`` options that carry ``meta`` into the format of ``path``."""
+    from PIL import PngImagePlugin
+
+    suffix = path.suffix.lower()
     options: dict = {}
     if meta.icc_profile and suffix != ".bmp":
         options["icc_profile"] = meta.icc_profile
@@ -301,9 +337,49 @@ def save_image(path: str | Path, rgb: np.ndarray, meta: Metadata | None = None, 
         options["format"] = "BMP"
     else:
         raise ValueError(f"{path}: cannot write {suffix} images (JPEG, PNG, WebP, TIFF, BMP)")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    image.save(path, **options)
-    return path
+    return options
+
+
+def _opencv_encoded(path: Path, pixels: np.ndarray) -> bytes:
+    """OpenCV's encoding of RGB(A) or gray ``pixels`` in the format of ``path``'s suffix."""
+    import cv2
+
+    if pixels.ndim == 3:
+        pixels = cv2.cvtColor(pixels, cv2.COLOR_RGB2BGR if pixels.shape[2] == 3 else cv2.COLOR_RGBA2BGRA)
+    try:
+        ok, data = cv2.imencode(path.suffix, pixels)
+    except cv2.error as error:
+        raise ValueError(f"{path}: OpenCV cannot write {pixels.dtype} {path.suffix} images ({error.err})") from None
+    if not ok:
+        raise ValueError(f"{path}: OpenCV cannot write {pixels.dtype} {path.suffix} images")
+    return data.tobytes()
+
+
+def _pillow_png(meta: Metadata) -> bytes:
+    """A 1×1 PNG that Pillow writes with ``meta``: the source of the metadata chunks of a 16-bit PNG."""
+    from PIL import Image
+
+    buffer = io.BytesIO()
+    mode = "L" if meta.icc_profile and meta.icc_profile[16:20] == b"GRAY" else "RGB"
+    Image.new(mode, (1, 1)).save(buffer, **_pillow_options(Path("meta.png"), meta, JPEG_QUALITY))
+    return buffer.getvalue()
+
+
+_PNG_METADATA_CHUNKS = (b"iCCP", b"eXIf", b"iTXt", b"tEXt", b"zTXt")
+
+
+def _png_with_metadata_of(data: bytes, donor: bytes) -> bytes:
+    """PNG ``data`` with the metadata chunks (ICC, EXIF, text/XMP) of the PNG ``donor`` put before its first IDAT
+    (where iCCP must be), replacing any of the same kinds it had."""
+    moved = b"".join(donor[start:end] for kind, start, end in _png_chunks(donor) if kind in _PNG_METADATA_CHUNKS)
+    kept = [(kind, start, end) for kind, start, end in _png_chunks(data) if kind not in _PNG_METADATA_CHUNKS]
+    out = bytearray(data[:8])
+    for kind, start, end in kept:
+        if kind == b"IDAT" and moved:
+            out += moved
+            moved = b""
+        out += data[start:end]
+    return bytes(out)
 
 
 # -- the lossless pose: the original bytes, a new XMP --------------------------------------------------------------

@@ -11,6 +11,7 @@ import json
 import logging
 import math
 import os
+import platform
 import subprocess
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
@@ -36,6 +37,42 @@ def git_revision() -> str:
         return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
         return "unknown"
+
+
+def cpu_model(cpuinfo: str | None = None) -> str:
+    """The CPU's model name (Linux ``/proc/cpuinfo``, else ``platform.processor()``), or ``unknown``.
+
+    ``cpuinfo``: the text of ``/proc/cpuinfo`` (read when not given).
+    """
+    if cpuinfo is None:
+        try:
+            cpuinfo = Path("/proc/cpuinfo").read_text()
+        except OSError:
+            cpuinfo = ""
+    for line in cpuinfo.splitlines():
+        key, _, value = line.partition(":")
+        if key.strip() in ("model name", "Model", "Hardware") and value.strip():
+            return value.strip()
+    return platform.processor() or "unknown"
+
+
+def machine_identity() -> dict[str, Any]:
+    """Where a job ran: CPU model, cores, torch build and threads, and the GPU if one is visible.
+
+    A deterministic run repeats bit for bit only on the same CPU type (or GPU) and torch build: another CPU's
+    kernels round differently from the first step, so its model differs within the seed-to-seed spread
+    (docs/benchmarks.md). ``run.json`` keeps this so that two runs can be told apart.
+    """
+    import torch
+
+    gpu = torch.cuda.get_device_name(0) if torch.cuda.is_available() else None
+    return {
+        "cpu": cpu_model(),
+        "cores": os.cpu_count(),
+        "torch": torch.__version__,
+        "threads": torch.get_num_threads(),
+        "gpu": gpu,
+    }
 
 
 def _hydra_config() -> Any | None:
@@ -85,7 +122,8 @@ def is_rank_zero() -> bool:
 
 def prepare_run_dir(cfg: DictConfig, job_type: str = "train") -> Path:
     """Create the run directory and record what makes the run reproducible: ``config.yaml`` (resolved) and
-    ``run.json`` (:func:`run_identity`: name, chosen group options, overrides, seed, git revision).
+    ``run.json`` (:func:`run_identity`: name, chosen group options, overrides, seed, git revision; and
+    :func:`machine_identity`: CPU, cores, torch, threads, GPU).
 
     Under DDP only rank 0 writes them (and the job's log file: the other ranks' file handlers are dropped)."""
     output_dir = Path(cfg.paths.output_dir)
@@ -98,6 +136,7 @@ def prepare_run_dir(cfg: DictConfig, job_type: str = "train") -> Path:
         return output_dir
     (output_dir / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     info = {"task_name": cfg.get("task_name"), **run_identity(cfg, _hydra_config(), job_type)}
+    info["machine"] = machine_identity()
     (output_dir / "run.json").write_text(json.dumps(info, indent=2))
     # W&B writes only inside the run directory.
     for key in ("WANDB_DIR", "WANDB_CACHE_DIR", "WANDB_CONFIG_DIR", "WANDB_DATA_DIR", "WANDB_ARTIFACT_DIR"):

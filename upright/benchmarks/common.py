@@ -39,7 +39,11 @@ def print_table(headers: Sequence[str], rows: Sequence[Sequence[object]], title:
 
 
 def save_json(path: str | Path | None, data: dict) -> None:
+    """Write ``data`` as JSON to ``path`` (nothing when ``path`` is empty), with the machine it was measured on
+    (:func:`upright.runs.machine_identity`) unless ``data`` already names one: speeds are a machine's."""
     if path:
+        from upright.runs import machine_identity
+
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        Path(path).write_text(json.dumps(data, indent=2))
+        Path(path).write_text(json.dumps({**data, "machine": data.get("machine") or machine_identity()}, indent=2))
         print(f"saved {path}")

@@ -50,12 +50,12 @@ from typing import Any
 import cv2
 import numpy as np
 
-from upright.data.io import IMAGE_SUFFIXES, PanoramaError, check_panorama_shape, read_rgb
+from upright.data.io import IMAGE_SUFFIXES, PanoramaError, check_panorama_shape, read_pixels, to_rgb_uint8
 from upright.methods.names import DECLINED, READOUTS
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 # OpenCV writes these only as float images; the 8-bit upright result goes to PNG instead.
-WRITE_AS = {".exr": ".png", ".hdr": ".png", ".pfm": ".png"}
+WRITE_AS = {".exr": ".png", ".hdr": ".png", ".pfm": ".png"}  # for 8-bit pixels (e.g. --mode lut)
 WRITABLE = {".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff", ".webp"}
 JPEG_QUALITY = 95
 
@@ -204,8 +204,9 @@ def previous_run(out: Path) -> list[Path]:
 
 
 def write_image(path: Path, image: np.ndarray, source: Path | None = None) -> None:
-    """Write uint8 RGB ``image`` keeping the extension (JPEG quality 95); with ``source``, carry its EXIF, ICC
-    profile and XMP as far as the format can (:func:`upright.metadata.for_corrected`, GPano pose 0)."""
+    """Write the upright ``image`` (the input's pixel format: gray, RGB or RGBA, 8-bit, 16-bit or float) keeping
+    the extension (JPEG quality 95); with ``source``, carry its EXIF, ICC profile and XMP as far as the format
+    can (:func:`upright.metadata.for_corrected`, GPano pose 0; :func:`upright.metadata.save_image`)."""
     from upright.metadata import Metadata, for_corrected, read_metadata, save_image
 
     meta = Metadata()
@@ -219,15 +220,10 @@ def write_image(path: Path, image: np.ndarray, source: Path | None = None) -> No
         except (OSError, UnidentifiedImageError):
             source_width = None
         meta = for_corrected(meta, image.shape[1], image.shape[0], source_width)
-    if path.suffix.lower() in (".jpg", ".jpeg", ".png", ".webp", ".tif", ".tiff"):
+    try:
         save_image(path, image, meta, quality=JPEG_QUALITY)
-        return
-    params: list[int] = []
-    ok, data = cv2.imencode(path.suffix, cv2.cvtColor(image, cv2.COLOR_RGB2BGR), params)
-    if not ok:
-        raise PanoramaError(f"{path}: OpenCV cannot encode {path.suffix} images")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    data.tofile(str(path))
+    except ValueError as error:
+        raise PanoramaError(str(error)) from None
 
 
 class _Progress:
@@ -357,10 +353,13 @@ def _predict_chunk(
     A forward that fails for the batch is retried image by image, so one failing image fails alone."""
     records: list[dict[str, Any] | None] = [None] * len(chunk)
     images, where, seconds = [], [], []
+    # the file's own pixels where they are not uint8 RGB (16-bit, float, gray, alpha): the upright image keeps them
+    own: dict[int, np.ndarray] = {}
     for k, (file, _) in enumerate(chunk):
         t0 = time.perf_counter()
         try:
-            image = read_rgb(file)
+            pixels = read_pixels(file)
+            image = to_rgb_uint8(pixels, str(file))
             check_panorama_shape(file, image.shape[0], image.shape[1])
         except PanoramaError as error:
             records[k] = {"file": str(file), "error": str(error)}
@@ -371,6 +370,8 @@ def _predict_chunk(
         images.append(image)
         where.append(k)
         seconds.append(time.perf_counter() - t0)
+        if image is not pixels and corrector.mode != "lut":
+            own[k] = pixels
     if images:
         t0 = time.perf_counter()
         estimates: list[Any] = []
@@ -395,7 +396,12 @@ def _predict_chunk(
                 continue
             t1 = time.perf_counter()
             try:
-                prediction = corrector.finish(image, estimate, return_image=write and not write_pose)
+                from_own = write and not write_pose and k in own
+                prediction = corrector.finish(image, estimate, return_image=write and not write_pose and not from_own)
+                if from_own:
+                    from upright.geometry import correct_array
+
+                    prediction.image = correct_array(own[k], prediction.pitch, prediction.roll, device=corrector.device)
                 record = prediction.to_json()
                 if write_pose:
                     from upright.metadata import write_pose as copy_with_pose
@@ -405,7 +411,9 @@ def _predict_chunk(
                     copy_with_pose(file, target, prediction.pitch, prediction.roll, confidence)
                     record["output"] = str(target)
                 elif write:
-                    target = output_path(out, file, base, taken, inputs)
+                    # float pixels (HDR) keep the input's format, which holds them; 8-bit output of one becomes PNG
+                    floating = prediction.image.dtype.kind == "f"
+                    target = output_path(out, file, base, taken, inputs, keep_suffix=floating)
                     write_image(target, prediction.image, file)
                     record["output"] = str(target)
             except (RuntimeError, ValueError, OSError, cv2.error) as failure:

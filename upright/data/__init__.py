@@ -16,7 +16,9 @@ _LAZY = {
         ),
         "upright.data.datasets",
     ),
-    **dict.fromkeys(("PanoramaError", "find_images", "load_panorama", "read_rgb"), "upright.data.io"),
+    **dict.fromkeys(
+        ("PanoramaError", "find_images", "load_panorama", "read_pixels", "read_rgb", "to_rgb_uint8"), "upright.data.io"
+    ),
     **dict.fromkeys(("load_official_lut", "official_lut_angles", "official_lut_rotation"), "upright.data.official"),
     **dict.fromkeys(("TiltSampler", "read_manifest", "write_manifest"), "upright.data.tilts"),
     **dict.fromkeys(("Augmentation", "BatchTransform", "Corruption"), "upright.data.transforms"),
@@ -46,7 +48,9 @@ __all__ = [
     "official_lut_angles",
     "official_lut_rotation",
     "read_manifest",
+    "read_pixels",
     "read_rgb",
     "read_split",
+    "to_rgb_uint8",
     "write_manifest",
 ]

@@ -17,8 +17,12 @@ class PanoramaError(ValueError):
     """A file that cannot be used as an ERP panorama; the message names the file and the problem."""
 
 
-def read_rgb(path: str | Path) -> np.ndarray:
-    """Decode any image file into uint8 H×W×3 RGB: grayscale, RGBA, 16-bit and float images are converted."""
+def read_pixels(path: str | Path) -> np.ndarray:
+    """Decode an image file as it is stored: H×W (gray), H×W×3 (RGB) or H×W×4 (RGBA), uint8, uint16 or float32.
+
+    Only OpenCV's channel order is undone (BGR → RGB); the bit depth, alpha and gray are kept, so that the
+    upright image can be written in the file's own pixel format (:func:`upright.geometry.correct_array`).
+    """
     path = Path(path)
     if not path.is_file():
         raise PanoramaError(f"{path}: no such file")
@@ -28,21 +32,48 @@ def read_rgb(path: str | Path) -> np.ndarray:
     image = cv2.imdecode(data, cv2.IMREAD_UNCHANGED | cv2.IMREAD_IGNORE_ORIENTATION)
     if image is None:
         raise PanoramaError(f"{path}: unreadable or corrupt image")
+    if image.dtype == np.float64:
+        image = image.astype(np.float32)
+    if image.dtype not in (np.uint8, np.uint16, np.float32):
+        raise PanoramaError(f"{path}: unsupported pixel type {image.dtype}")
+    if image.ndim == 3 and image.shape[2] == 1:
+        return image[..., 0]
+    if image.ndim == 3 and image.shape[2] == 3:
+        return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)  # CMYK JPEGs are already BGR from the decoder
+    if image.ndim == 3 and image.shape[2] == 4:
+        return cv2.cvtColor(image, cv2.COLOR_BGRA2RGBA)
+    if image.ndim != 2:
+        raise PanoramaError(f"{path}: unsupported channel count {image.shape[2]}")
+    return image
+
+
+def to_rgb_uint8(image: np.ndarray, name: str) -> np.ndarray:
+    """What the methods read: uint8 H×W×3 RGB from H×W, H×W×1|3|4 pixels (RGB order) of any integer or float
+    type. 16-bit is scaled by 1/257, float clipped to [0, 1], gray repeated, alpha dropped; ``name`` (the file)
+    is named in the error of an unusable array."""
+    image = np.asarray(image)
     if image.dtype == np.uint16:
         image = (image.astype(np.float32) / 257.0 + 0.5).astype(np.uint8)
-    elif image.dtype in (np.float32, np.float64):
+    elif image.dtype.kind == "f":
         image = (np.clip(image, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
+    elif image.dtype == np.bool_ or image.dtype.kind not in "ui":
+        raise PanoramaError(f"{name}: unsupported pixel type {image.dtype}")
     elif image.dtype != np.uint8:
-        raise PanoramaError(f"{path}: unsupported pixel type {image.dtype}")
+        image = np.clip(image, 0, 255).astype(np.uint8)
     if image.ndim == 2:
-        return cv2.cvtColor(image, cv2.COLOR_GRAY2RGB)
-    if image.shape[2] == 4:  # BGRA (CMYK JPEGs are already converted to BGR by the decoder)
-        return cv2.cvtColor(image, cv2.COLOR_BGRA2RGB)
-    if image.shape[2] == 3:
-        return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+        image = image[..., None]
+    if image.ndim != 3 or image.shape[2] not in (1, 3, 4):
+        raise PanoramaError(f"{name}: expected an H×W×3 RGB array, got shape {image.shape}")
     if image.shape[2] == 1:
-        return cv2.cvtColor(image[..., 0], cv2.COLOR_GRAY2RGB)
-    raise PanoramaError(f"{path}: unsupported channel count {image.shape[2]}")
+        return np.repeat(image, 3, axis=2)
+    if image.shape[2] == 4:
+        return np.ascontiguousarray(image[..., :3])
+    return image
+
+
+def read_rgb(path: str | Path) -> np.ndarray:
+    """Decode any image file into uint8 H×W×3 RGB: grayscale, RGBA, 16-bit and float images are converted."""
+    return to_rgb_uint8(read_pixels(path), str(path))
 
 
 def check_panorama_shape(path: str | Path, height: int, width: int) -> None:

@@ -28,6 +28,7 @@ from upright.geometry.rotation import (
 from upright.geometry.sphere import (
     column_directions,
     correct,
+    correct_array,
     correct_bands,
     correct_uint8,
     directions_to_pixels,
@@ -45,6 +46,7 @@ from upright.geometry.sphere import (
 __all__ = [
     "column_directions",
     "correct",
+    "correct_array",
     "correct_bands",
     "correct_uint8",
     "cube_face_directions",

@@ -381,24 +381,55 @@ def correct_uint8(
     device: torch.device | str = "cpu",
     band_pixels: int = MAX_PIXELS_PER_BAND,
 ) -> np.ndarray:
-    """Angle compensation of one uint8 H×W×3 panorama at its full resolution → uint8 H×W×3.
+    """Angle compensation of one uint8 H×W×3 panorama at its full resolution → uint8 H×W×3
+    (:func:`correct_array`, which takes any channel count and pixel type)."""
+    return correct_array(image, pitch, roll, device=device, band_pixels=band_pixels)
 
-    Same maths as :func:`upright.geometry.correct` (``upright(d) = tilted(R·d)``, bilinear, longitude wrap,
-    latitude clamp), but each band of ``band_pixels`` output pixels is rounded straight into the uint8 result,
-    so an 8192×4096 image needs one float32 copy of the input (plus its column-padded copy) and small bands.
+
+def correct_array(
+    image: np.ndarray,
+    pitch: float,
+    roll: float,
+    *,
+    device: torch.device | str = "cpu",
+    band_pixels: int = MAX_PIXELS_PER_BAND,
+) -> np.ndarray:
+    """Angle compensation of one panorama array at its full resolution, in its own pixel format.
+
+    ``image``: H×W or H×W×C (any C: gray, RGB, RGBA, …), uint8, uint16 or float (float32 is returned for float
+    input; values are not clipped, so HDR radiance stays). Returns the same shape and integer type. Same maths as
+    :func:`upright.geometry.correct` (``upright(d) = tilted(R·d)``, bilinear, longitude wrap, latitude clamp);
+    every channel is resampled alike (alpha too, unpremultiplied). Integers are scaled to [0, 1], resampled in
+    float32 (exact to rounding at 16 bits) and rounded back; each band of ``band_pixels`` output pixels goes
+    straight into the result, so an 8192×4096 image needs one float32 copy of the input (plus its
+    column-padded copy) and small bands.
     """
+    pixels = np.asarray(image)
+    if pixels.ndim not in (2, 3):
+        raise ValueError(f"correct_array: expected an H×W or H×W×C image, got shape {pixels.shape}")
+    integer = pixels.dtype.kind in "ui"
+    if (integer and pixels.dtype not in (np.uint8, np.uint16)) or pixels.dtype.kind not in "uif":
+        raise ValueError(f"correct_array: unsupported pixel type {pixels.dtype}")
+    channels = pixels[..., None] if pixels.ndim == 2 else pixels
+    h, w, c = channels.shape
+    top = float(np.iinfo(pixels.dtype).max) if integer else 1.0
     device = torch.device(device)
-    h, w = image.shape[:2]
-    tilted = torch.empty((1, 3, h, w), dtype=torch.float32, device=device)
-    tilted.copy_(torch.from_numpy(image).to(device).permute(2, 0, 1)[None])
-    tilted.mul_(1.0 / 255.0)
-    out = np.empty((h, w, 3), dtype=np.uint8)
+    source = channels if pixels.dtype in (np.uint8, np.float32) else channels.astype(np.float32)
+    tilted = torch.empty((1, c, h, w), dtype=torch.float32, device=device)
+    tilted.copy_(torch.from_numpy(np.ascontiguousarray(source)).to(device).permute(2, 0, 1)[None])
+    if integer:
+        tilted.mul_(1.0 / top)
+    out = np.empty(channels.shape, dtype=pixels.dtype if integer else np.float32)
     with torch.no_grad():
         for row0, row1, band in correct_bands(tilted, float(pitch), float(roll), max_pixels=band_pixels):
-            band = band[0].clamp_(0, 1).mul_(255.0).round_().to(torch.uint8)  # 3×rows×w
-            out[row0:row1] = band.permute(1, 2, 0).cpu().numpy()
+            band = band[0]  # C×rows×w
+            if pixels.dtype == np.uint8:
+                band = band.clamp_(0, 1).mul_(255.0).round_().to(torch.uint8)
+            elif integer:
+                band = band.clamp_(0, 1).mul_(top).round_()
+            out[row0:row1] = band.permute(1, 2, 0).cpu().numpy()  # numpy casts a rounded float band exactly
     _release_pad_buffer(tilted)
-    return out
+    return out[..., 0] if pixels.ndim == 2 else out
 
 
 def _release_pad_buffer(erp: Tensor) -> None:
