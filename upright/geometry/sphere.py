@@ -414,7 +414,7 @@ def correct_array(
     h, w, c = channels.shape
     top = float(np.iinfo(pixels.dtype).max) if integer else 1.0
     device = torch.device(device)
-    source = channels if pixels.dtype in (np.uint8, np.float32) else channels.astype(np.float32)
+    source = channels if pixels.dtype != np.float64 else channels.astype(np.float32)  # torch reads uint8/16, float32
     tilted = torch.empty((1, c, h, w), dtype=torch.float32, device=device)
     tilted.copy_(torch.from_numpy(np.ascontiguousarray(source)).to(device).permute(2, 0, 1)[None])
     if integer:
