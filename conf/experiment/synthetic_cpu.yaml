@@ -2,7 +2,7 @@
 # The default job (python train.py): the `small` preset's ConvNeXt angle path with the up-vector head,
 # trained on the embedded synthetic panoramas at 64×128 on CPU for a fixed budget of 4,400 steps with a fixed
 # seed (the same model on the same CPU type and torch build; 11–20 minutes on 2 quiet cores of the project's
-# Intel VM, whose speed varies by the hour, 29–31 on an AMD EPYC one: docs/benchmarks.md), then tested on 1,000 held-out synthetic panoramas with deterministic tilts
+# Intel VM, whose speed varies by the hour, 18–31 on an AMD EPYC one: docs/benchmarks.md), then tested on 1,000 held-out synthetic panoramas with deterministic tilts
 # over ±90°. A wall-clock budget instead:
 # trainer.max_steps=-1 trainer.max_time=00:00:13:45 (CosineToEnd then anneals over the time).
 # Why angle-only: on 2 CPU cores the full dual-branch small model trains at ~10–20 samples/s, far too few
