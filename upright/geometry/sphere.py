@@ -373,19 +373,6 @@ def up_from_field(field: Tensor, weights: Tensor | None = None, iterations: int 
     return mean
 
 
-def correct_uint8(
-    image: np.ndarray,
-    pitch: float,
-    roll: float,
-    *,
-    device: torch.device | str = "cpu",
-    band_pixels: int = MAX_PIXELS_PER_BAND,
-) -> np.ndarray:
-    """Angle compensation of one uint8 H×W×3 panorama at its full resolution → uint8 H×W×3
-    (:func:`correct_array`, which takes any channel count and pixel type)."""
-    return correct_array(image, pitch, roll, device=device, band_pixels=band_pixels)
-
-
 def correct_array(
     image: np.ndarray,
     pitch: float,
@@ -430,6 +417,10 @@ def correct_array(
             out[row0:row1] = band.permute(1, 2, 0).cpu().numpy()  # numpy casts a rounded float band exactly
     _release_pad_buffer(tilted)
     return out[..., 0] if pixels.ndim == 2 else out
+
+
+#: the name of :func:`correct_array` for its first case, uint8 H×W×3 RGB (kept for callers of earlier releases)
+correct_uint8 = correct_array
 
 
 def _release_pad_buffer(erp: Tensor) -> None:
