@@ -452,6 +452,39 @@ def test_benchmark_real_scores_every_image_of_several_folders(tmp_path) -> None:
     assert {"network", "network_initial"} <= set(curves) and curves["network_initial"].samples == 1
 
 
+def test_benchmark_real_replays_the_hybrid_on_recorded_priors(tmp_path, monkeypatch) -> None:
+    # --prior-records: the default row scored on the stored network:e8r1 answers, without running the network,
+    # gives the answers the default gave with the network (the prior's whole estimate is in the records)
+    from PIL import Image
+
+    from upright.benchmarks.real import default_arguments, run
+    from upright.methods import NetworkMethod
+
+    (tmp_path / "a").mkdir()
+    for k, kind in ((0, "indoor"), (1, "outdoor")):
+        Image.fromarray(render(k, height=128, kind=kind)).save(tmp_path / "a" / f"{kind}_{k}.png")
+    args = default_arguments()
+    args.root, args.split, args.ranges, args.seeds, args.height = str(tmp_path / "a"), "all", "30", 1, 128
+    args.rows, args.per_sample = "network:e8r1,default", str(tmp_path / "recorded.jsonl")
+    run(args)
+    recorded = [json.loads(line) for line in (tmp_path / "recorded.jsonl").read_text().splitlines()]
+    assert all("up" in r and "initial_up" in r for r in recorded if r["row"] == "network:e8r1")
+
+    def no_network(self, images):
+        raise AssertionError("the replay ran the network")
+
+    monkeypatch.setattr(NetworkMethod, "estimate", no_network)
+    args.rows, args.per_sample, args.prior_records = "default", str(tmp_path / "replayed.jsonl"), args.per_sample
+    run(args)
+    replayed = [json.loads(line) for line in (tmp_path / "replayed.jsonl").read_text().splitlines()]
+    original = [r for r in recorded if r["row"] == "default"]
+    keys = ("name", "pitch", "roll", "confidence", "source", "score", "error_deg", "initial_error_deg")
+    assert [{k: r[k] for k in keys} for r in replayed] == [{k: r[k] for k in keys} for r in original]
+    args.prior_row = "vp"  # a row the file does not hold
+    with pytest.raises(ValueError, match="no records of row 'vp'"):
+        run(args)
+
+
 def test_reliability_bins_count_the_answers_of_each_confidence() -> None:
     from upright.benchmarks.real import reliability
 

@@ -19,8 +19,9 @@ shipped refiner with the shipped weights). ``--fit-calibration PATH`` fits the c
 default row, and writes them to PATH (``<stem>.calibration.json`` beside the ``--ckpt`` file is where a network
 finds them); the table of the curves is printed. ``--per-sample PATH`` writes every row's answer for every
 sample (JSON lines), which ``upright benchmark compare`` pairs between two rows or two runs with bootstrap
-intervals over panoramas (:mod:`upright.benchmarks.compare`). Only the split named is loaded: use
-``dev`` (never tune on a holdout split).
+intervals over panoramas (:mod:`upright.benchmarks.compare`); its records of a network row hold the whole
+estimate, and ``--prior-records PATH`` replays the hybrid rows on them (the prior of ``--prior-row``) instead of
+running the network. Only the split named is loaded: use ``dev`` (never tune on a holdout split).
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ from upright.data import TiltSampler, load_panorama
 from upright.data.datasets import read_split
 from upright.data.io import cross_validation_files, expand_roots, find_images
 from upright.geometry import tilt, up_vector
-from upright.methods import Calibration, build_method, method_config
+from upright.methods import Calibration, HybridMethod, build_method, method_config
 from upright.methods.calibration import calibration_from_records
 from upright.methods.names import READOUTS
 
@@ -109,6 +110,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="PATH",
         help="also write every row's answer for every sample here (JSON lines; upright benchmark compare reads them)",
     )
+    parser.add_argument(
+        "--prior-records",
+        default=None,
+        metavar="PATH",
+        help="replay: the hybrid rows take their prior from these --per-sample records (row --prior-row) instead of "
+        "running the network, so a hybrid-side change is scored on stored network answers",
+    )
+    parser.add_argument("--prior-row", default="network:e8r1", help="the row of --prior-records that is the prior")
 
 
 def default_arguments() -> argparse.Namespace:
@@ -211,13 +220,22 @@ def run(args: argparse.Namespace | None = None) -> dict:
     samples, names = _tilted_sets(args)
     print(f"{len(names)} panoramas of {args.root} split {args.split}, {len(samples)} tilted samples", flush=True)
     result: dict[str, Any] = {"rows": {}, "samples": len(samples)}
+    prior_records = getattr(args, "prior_records", None)
+    priors = recorded_priors(prior_records, args.prior_row) if prior_records else None
     table, reliability_table, per_sample = [], [], {}
     for spec in [r.strip() for r in args.rows.split(",") if r.strip()]:
         method = build_row(spec, args.ckpt, args.readout, args.refiner)
         start = time.perf_counter()
         estimates = []
-        for k in range(0, len(samples), 8):
-            estimates += method.estimate([s["image"] for s in samples[k : k + 8]])
+        if priors is not None and isinstance(method, HybridMethod):  # replayed on the stored priors
+            for s in samples:
+                key = (s["name"], s["range"], s["seed"])
+                if key not in priors:
+                    raise ValueError(f"{args.prior_records}: no {args.prior_row} record of {key}")
+                estimates.append(method.answer(s["image"], priors[key])[0])
+        else:
+            for k in range(0, len(samples), 8):
+                estimates += method.estimate([s["image"] for s in samples[k : k + 8]])
         seconds = (time.perf_counter() - start) / len(samples)
         errors = _errors(estimates, samples)
         per_sample[spec] = (estimates, errors, _initial_errors(estimates, samples))
@@ -307,9 +325,65 @@ def per_sample_records(
                 "initial_score": None if initial_score is None else float(initial_score),
                 "initial_error_deg": None if initial_error is None else float(initial_error),
                 **{key: float(estimate.extra[key]) for key in DIAGNOSTICS if key in estimate.extra},
+                **_replayable(estimate),
             }
         )
     return records
+
+
+def _replayable(estimate: Any) -> dict[str, Any]:
+    """What a hybrid reads of a prior's estimate beyond the record's angles: the up vector, σ and the unrefined
+    answer (``--prior-records`` rebuilds the estimate from them: :func:`recorded_estimate`)."""
+    if not estimate.answered:
+        return {}
+    out: dict[str, Any] = {"up": [float(v) for v in estimate.up], "sigma_deg": float(estimate.sigma_deg)}
+    if estimate.extra.get("initial_up") is not None:
+        out["initial_up"] = [float(v) for v in estimate.extra["initial_up"]]
+        out["initial_confidence"] = float(estimate.extra["initial_confidence"])
+        out["initial_sigma_deg"] = float(estimate.extra["initial_sigma_deg"])
+    return out
+
+
+def recorded_estimate(record: dict[str, Any]) -> Any:
+    """The :class:`~upright.methods.Estimate` a ``--per-sample`` record of a network row stores (written by this
+    version: ``up``, ``sigma_deg`` and the unrefined answer): what the hybrid would have been handed."""
+    from upright.methods import Estimate
+
+    if record["pitch"] is None:
+        return Estimate.declined()
+    if "up" not in record:
+        raise ValueError(
+            f"record of {record['name']} (row {record['row']}): no 'up' field; re-score the row with this version "
+            "to make its records replayable"
+        )
+    extra: dict[str, Any] = {
+        key: record[key] for key in ("score", "initial_score", *DIAGNOSTICS) if record.get(key) is not None
+    }
+    if "initial_up" in record:
+        extra["initial_up"] = np.asarray(record["initial_up"], dtype=np.float64)
+        extra["initial_confidence"] = record["initial_confidence"]
+        extra["initial_sigma_deg"] = record["initial_sigma_deg"]
+    return Estimate(
+        up=np.asarray(record["up"], dtype=np.float64),
+        confidence=float(record["confidence"]),
+        sigma_deg=float(record["sigma_deg"]),
+        source=record["source"],
+        pitch=float(record["pitch"]),
+        roll=float(record["roll"]),
+        extra=extra,
+    )
+
+
+def recorded_priors(path: str | Path, row: str) -> dict[tuple[str, int, int], Any]:
+    """``{(name, range, seed): Estimate}`` of one row of a ``--per-sample`` file."""
+    priors = {}
+    for line in Path(path).read_text().splitlines():
+        record = json.loads(line)
+        if record["row"] == row:
+            priors[(record["name"], int(record["range"]), int(record["seed"]))] = recorded_estimate(record)
+    if not priors:
+        raise ValueError(f"{path}: no records of row {row!r} (--prior-row)")
+    return priors
 
 
 def write_per_sample(path: str | Path, samples: list[dict[str, Any]], rows: dict[str, tuple]) -> None:
