@@ -163,6 +163,30 @@ def test_predict_keeps_16_bits_alpha_and_gray_with_the_metadata(tmp_path: Path) 
     assert gray.shape == (128, 256) and gray.dtype == np.uint8
 
 
+def test_an_hdr_panorama_is_read_exposed_and_written_as_radiance(tmp_path: Path) -> None:
+    import cv2
+
+    from upright.data.io import read_pixels, to_rgb_uint8
+
+    srgb = _uint8(tilt(_upright(128), PITCH, ROLL)).astype(np.float32) / 255.0
+    linear = np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
+    inputs = tmp_path / "in"
+    inputs.mkdir()
+    Image.fromarray(_uint8(tilt(_upright(128), PITCH, ROLL))).save(inputs / "camera.png")
+    cv2.imwrite(str(inputs / "scene.hdr"), cv2.cvtColor(linear * 30.0, cv2.COLOR_RGB2BGR))  # radiance up to 30
+    pixels = read_pixels(inputs / "scene.hdr")
+    assert to_rgb_uint8(pixels, "clipped").mean() > 200  # clipped as display values, the scene is nearly white
+    view = to_rgb_uint8(pixels, "scene.hdr", linear=True)
+    assert np.corrcoef(view.ravel(), (srgb * 255).ravel())[0, 1] > 0.95  # exposed and encoded, it is the photo
+    out = tmp_path / "out"
+    assert main(["predict", str(inputs), "--out", str(out), "--method", "vp", "--quiet"]) == 0
+    records = _records(out)
+    camera, scene = records["camera.png"], records["scene.hdr"]
+    assert abs(scene["pitch"] - camera["pitch"]) < 1.0 and abs(scene["roll"] - camera["roll"]) < 1.0
+    written = read_pixels(scene["output"])
+    assert scene["output"].endswith(".hdr") and written.dtype == np.float32 and written.max() > 5.0
+
+
 # -- --write-pose: the original bytes, the pose in the XMP ---------------------------------------------------------
 def test_write_pose_round_trip_levels_the_panorama_with_upright_geometry(tmp_path: Path) -> None:
     upright = _upright(128)

@@ -50,7 +50,14 @@ from typing import Any
 import cv2
 import numpy as np
 
-from upright.data.io import IMAGE_SUFFIXES, PanoramaError, check_panorama_shape, read_pixels, to_rgb_uint8
+from upright.data.io import (
+    IMAGE_SUFFIXES,
+    LINEAR_SUFFIXES,
+    PanoramaError,
+    check_panorama_shape,
+    read_pixels,
+    to_rgb_uint8,
+)
 from upright.methods.names import DECLINED, READOUTS
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
@@ -359,7 +366,7 @@ def _predict_chunk(
         t0 = time.perf_counter()
         try:
             pixels = read_pixels(file)
-            image = to_rgb_uint8(pixels, str(file))
+            image = to_rgb_uint8(pixels, str(file), linear=file.suffix.lower() in LINEAR_SUFFIXES)
             check_panorama_shape(file, image.shape[0], image.shape[1])
         except PanoramaError as error:
             records[k] = {"file": str(file), "error": str(error)}

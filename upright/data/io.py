@@ -47,11 +47,30 @@ def read_pixels(path: str | Path) -> np.ndarray:
     return image
 
 
-def to_rgb_uint8(image: np.ndarray, name: str) -> np.ndarray:
+#: formats whose float pixels are linear scene radiance (not display values in [0, 1])
+LINEAR_SUFFIXES = (".hdr", ".exr", ".pfm")
+
+
+def display_view(radiance: np.ndarray, percentile: float = 99.0) -> np.ndarray:
+    """Display values in [0, 1] of linear radiance (float H×W[×C]): exposed so that the ``percentile`` of its
+    brightest channel maps to 1, then sRGB-encoded, as a camera would have stored the scene. An HDR panorama's
+    sky is often tens of times brighter than 1; clipped as it is, the methods would see a white image."""
+    radiance = np.nan_to_num(np.asarray(radiance, dtype=np.float32), nan=0.0, posinf=0.0, neginf=0.0)
+    peak = radiance.max(axis=-1) if radiance.ndim == 3 else radiance
+    scale = float(np.percentile(peak, percentile))
+    linear = np.clip(radiance / scale if scale > 0 else radiance, 0.0, 1.0)
+    return np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * np.power(linear, 1 / 2.4) - 0.055)
+
+
+def to_rgb_uint8(image: np.ndarray, name: str, *, linear: bool = False) -> np.ndarray:
     """What the methods read: uint8 H×W×3 RGB from H×W, H×W×1|3|4 pixels (RGB order) of any integer or float
-    type. 16-bit is scaled by 1/257, float clipped to [0, 1], gray repeated, alpha dropped; ``name`` (the file)
-    is named in the error of an unusable array."""
+    type. 16-bit is scaled by 1/257, float clipped to [0, 1] (with ``linear``, the float pixels of an HDR format,
+    :data:`LINEAR_SUFFIXES`: exposed and sRGB-encoded first, :func:`display_view`), gray repeated, alpha dropped;
+    ``name`` (the file) is named in the error of an unusable array."""
     image = np.asarray(image)
+    if linear and image.dtype.kind == "f":
+        colour = image[..., :3] if image.ndim == 3 and image.shape[2] == 4 else image  # alpha is no radiance
+        image = display_view(colour)
     if image.dtype == np.uint16:
         image = (image.astype(np.float32) / 257.0 + 0.5).astype(np.uint8)
     elif image.dtype.kind == "f":
@@ -72,8 +91,9 @@ def to_rgb_uint8(image: np.ndarray, name: str) -> np.ndarray:
 
 
 def read_rgb(path: str | Path) -> np.ndarray:
-    """Decode any image file into uint8 H×W×3 RGB: grayscale, RGBA, 16-bit and float images are converted."""
-    return to_rgb_uint8(read_pixels(path), str(path))
+    """Decode any image file into uint8 H×W×3 RGB: grayscale, RGBA, 16-bit and float images are converted (HDR
+    radiance exposed and sRGB-encoded: :func:`to_rgb_uint8`)."""
+    return to_rgb_uint8(read_pixels(path), str(path), linear=Path(path).suffix.lower() in LINEAR_SUFFIXES)
 
 
 def check_panorama_shape(path: str | Path, height: int, width: int) -> None:
