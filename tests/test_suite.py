@@ -392,11 +392,21 @@ def test_limited_run_resumes_and_logs_to_wandb_offline(tmp_path):
 @pytest.mark.slow
 def test_two_process_cpu_ddp_run_gives_the_keys_and_samples_of_one_process(tmp_path):
     """One subprocess (2 DDP ranks on CPU) against the same job in one process."""
+    import socket
+
     common = ["debug=limit", "print_metrics=false", "logger=csv"]
     command = [sys.executable, str(ROOT / "train.py"), *common, "trainer=ddp", "trainer.accelerator=cpu",
                "trainer.devices=2", f"hydra.run.dir={tmp_path / 'ddp'}"]  # fmt: skip
-    for _ in range(2):  # gloo's localhost TCP pair now and then drops at the first broadcast: one retry
-        result = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    # gloo's localhost TCP pair now and then drops at the first broadcast (twice in a row once, in a full run on a
+    # loaded 2-core VM): up to three tries, each on a fresh port and a fresh run directory
+    for attempt in range(3):
+        with socket.socket() as probe:
+            probe.bind(("127.0.0.1", 0))
+            port = probe.getsockname()[1]
+        if attempt and (tmp_path / "ddp").exists():
+            (tmp_path / "ddp").rename(tmp_path / f"ddp_failed_{attempt}")
+        env = {**os.environ, "MASTER_ADDR": "127.0.0.1", "MASTER_PORT": str(port)}
+        result = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=tmp_path, env=env)
         if result.returncode == 0 or "Connection closed by peer" not in result.stderr:
             break
     assert result.returncode == 0, result.stderr[-3000:]
