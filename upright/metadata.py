@@ -290,7 +290,7 @@ def save_image(path: str | Path, pixels: np.ndarray, meta: Metadata | None = Non
     if pixels.dtype != np.uint8 or suffix not in PILLOW_SUFFIXES:
         data = _opencv_encoded(path, pixels)
         if suffix == ".png" and (meta.exif or meta.icc_profile or meta.xmp):
-            data = _png_with_metadata_of(data, _pillow_png(meta))
+            data = _png_with_metadata_of(data, _pillow_png(meta, channels))
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_bytes(data)
         return path
@@ -355,13 +355,14 @@ def _opencv_encoded(path: Path, pixels: np.ndarray) -> bytes:
     return data.tobytes()
 
 
-def _pillow_png(meta: Metadata) -> bytes:
-    """A 1×1 PNG that Pillow writes with ``meta``: the source of the metadata chunks of a 16-bit PNG."""
+def _pillow_png(meta: Metadata, channels: int) -> bytes:
+    """A 1×1 PNG that Pillow writes with ``meta`` for pixels of ``channels`` (its ICC profile already fits them:
+    :func:`_profile_for`): the source of the metadata chunks of a 16-bit PNG."""
     from PIL import Image
 
     buffer = io.BytesIO()
-    mode = "L" if meta.icc_profile and meta.icc_profile[16:20] == b"GRAY" else "RGB"
-    Image.new(mode, (1, 1)).save(buffer, **_pillow_options(Path("meta.png"), meta, JPEG_QUALITY))
+    options = _pillow_options(Path("meta.png"), meta, JPEG_QUALITY)
+    Image.new("L" if channels == 1 else "RGB", (1, 1)).save(buffer, **options)
     return buffer.getvalue()
 
 

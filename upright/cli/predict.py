@@ -50,14 +50,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from upright.data.io import (
-    IMAGE_SUFFIXES,
-    LINEAR_SUFFIXES,
-    PanoramaError,
-    check_panorama_shape,
-    read_pixels,
-    to_rgb_uint8,
-)
+from upright.data.io import IMAGE_SUFFIXES, PanoramaError, check_panorama_shape, read_pixels, rgb_view
 from upright.methods.names import DECLINED, READOUTS
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
@@ -360,13 +353,15 @@ def _predict_chunk(
     A forward that fails for the batch is retried image by image, so one failing image fails alone."""
     records: list[dict[str, Any] | None] = [None] * len(chunk)
     images, where, seconds = [], [], []
-    # the file's own pixels where they are not uint8 RGB (16-bit, float, gray, alpha): the upright image keeps them
+    # the file's own pixels where they are not uint8 RGB (16-bit, float, gray, alpha) and an upright image is
+    # resampled from them (not for --write-pose, nor --mode lut, whose image is the network's)
     own: dict[int, np.ndarray] = {}
+    keep_own = write and not write_pose and corrector.mode != "lut"
     for k, (file, _) in enumerate(chunk):
         t0 = time.perf_counter()
         try:
             pixels = read_pixels(file)
-            image = to_rgb_uint8(pixels, str(file), linear=file.suffix.lower() in LINEAR_SUFFIXES)
+            image = rgb_view(pixels, file)
             check_panorama_shape(file, image.shape[0], image.shape[1])
         except PanoramaError as error:
             records[k] = {"file": str(file), "error": str(error)}
@@ -377,7 +372,7 @@ def _predict_chunk(
         images.append(image)
         where.append(k)
         seconds.append(time.perf_counter() - t0)
-        if image is not pixels and corrector.mode != "lut":
+        if keep_own and image is not pixels:
             own[k] = pixels
     if images:
         t0 = time.perf_counter()
@@ -403,9 +398,8 @@ def _predict_chunk(
                 continue
             t1 = time.perf_counter()
             try:
-                from_own = write and not write_pose and k in own
-                prediction = corrector.finish(image, estimate, return_image=write and not write_pose and not from_own)
-                if from_own:
+                prediction = corrector.finish(image, estimate, return_image=write and not write_pose and k not in own)
+                if k in own:
                     from upright.geometry import correct_array
 
                     prediction.image = correct_array(own[k], prediction.pitch, prediction.roll, device=corrector.device)

@@ -90,10 +90,16 @@ def to_rgb_uint8(image: np.ndarray, name: str, *, linear: bool = False) -> np.nd
     return image
 
 
+def rgb_view(pixels: np.ndarray, path: str | Path) -> np.ndarray:
+    """:func:`to_rgb_uint8` of the pixels :func:`read_pixels` decoded from ``path``: linear radiance where the
+    format holds it (:data:`LINEAR_SUFFIXES`)."""
+    return to_rgb_uint8(pixels, str(path), linear=Path(path).suffix.lower() in LINEAR_SUFFIXES)
+
+
 def read_rgb(path: str | Path) -> np.ndarray:
     """Decode any image file into uint8 H×W×3 RGB: grayscale, RGBA, 16-bit and float images are converted (HDR
-    radiance exposed and sRGB-encoded: :func:`to_rgb_uint8`)."""
-    return to_rgb_uint8(read_pixels(path), str(path), linear=Path(path).suffix.lower() in LINEAR_SUFFIXES)
+    radiance exposed and sRGB-encoded: :func:`rgb_view`)."""
+    return rgb_view(read_pixels(path), path)
 
 
 def check_panorama_shape(path: str | Path, height: int, width: int) -> None:
