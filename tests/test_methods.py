@@ -295,23 +295,47 @@ def test_the_zenith_rule_does_not_take_a_horizontal_axis_of_a_steeply_tilted_cam
     assert _angle(unguarded.up, truth) > 80.0
 
 
-def test_the_hybrid_seeks_the_lines_around_the_unrefined_answer_first() -> None:
-    # The refined answer walked 50° off and is sure (no radius, no zenith rule reaches the truth from it); the
-    # unrefined ensemble answer, 20° off with a wide σ, admits the true vertical. Without lines the refined
-    # answer is the one kept.
+def test_the_hybrid_can_seek_the_lines_around_the_unrefined_answer_first() -> None:
+    # first_centre="initial": the refined answer walked 50° off and is sure (no radius, no zenith rule reaches the
+    # truth from it); the unrefined ensemble answer, 20° off with a wide σ, admits the true vertical. Without
+    # lines the refined answer is the one kept.
     gt = (15.0, -10.0)
     image = (_tilted(0, "indoor", *gt).permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
     truth = up_vector(*gt).double().numpy()
     refined, initial = _offset(truth, 50.0, seed=4), _offset(truth, 20.0, seed=5)
     extra = {"initial_up": initial.tolist(), "initial_confidence": 0.3, "initial_sigma_deg": 10.0}
-    (first,) = HybridMethod(FixedPrior(refined, 0.9, 3.0, extra)).estimate([image])
+    (first,) = HybridMethod(FixedPrior(refined, 0.9, 3.0, extra), first_centre="initial").estimate([image])
     assert _angle(first.up, truth) < 1.0 and first.source == "manhattan"
     assert _angle(up_vector(first.extra["prior_pitch"], first.extra["prior_roll"]).double().numpy(), initial) < 1e-3
-    (refined_only,) = HybridMethod(FixedPrior(refined, 0.9, 3.0, extra), initial_first=False).estimate([image])
+    (refined_only,) = HybridMethod(FixedPrior(refined, 0.9, 3.0, extra), first_centre="none").estimate([image])
     assert refined_only.source == "prior" and _angle(refined_only.up, refined) < 1e-6
     flat = np.full((256, 512, 3), 128, np.uint8)
-    (kept,) = HybridMethod(FixedPrior(refined, 0.9, 3.0, extra)).estimate([flat])
+    (kept,) = HybridMethod(FixedPrior(refined, 0.9, 3.0, extra), first_centre="initial").estimate([flat])
     assert kept.source == "prior" and _angle(kept.up, refined) < 1e-6
+    with pytest.raises(ValueError, match="first_centre"):
+        HybridMethod(FixedPrior(refined, 0.9, 3.0, extra), first_centre="unrefined")
+
+
+def test_the_hybrid_seeks_the_lines_first_around_the_refined_answer_with_the_unrefined_sigma() -> None:
+    # The default (first_centre="wide"). Every candidate counts as weak evidence here (prior_weak_strength 2), so
+    # it may answer only within 2σ of the centre: 6° of the sure refined answer (σ 3°, 12° off the truth) shuts
+    # the true vertical out, 20° of the same answer with the unrefined σ (10°) admits it; around the unrefined
+    # answer itself (40° off) nothing qualifies and the refined answer is kept.
+    gt = (15.0, -10.0)
+    image = (_tilted(0, "indoor", *gt).permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    truth = up_vector(*gt).double().numpy()
+    refined, initial = _offset(truth, 12.0, seed=4), _offset(truth, 40.0, seed=5)
+    extra = {"initial_up": initial.tolist(), "initial_confidence": 0.6, "initial_sigma_deg": 10.0}
+    weak = {"prior_weak_strength": 2.0}
+    (wide,) = HybridMethod(FixedPrior(refined, 0.9, 3.0, extra), vp=weak).estimate([image])
+    assert _angle(wide.up, truth) < 1.0 and wide.source == "manhattan"
+    centre = up_vector(wide.extra["prior_pitch"], wide.extra["prior_roll"]).double().numpy()
+    assert _angle(centre, refined) < 1e-3 and wide.extra["prior_sigma_deg"] == 10.0
+    for first_centre in ("initial", "none"):
+        (kept,) = HybridMethod(FixedPrior(refined, 0.9, 3.0, extra), vp=weak, first_centre=first_centre).estimate(
+            [image]
+        )
+        assert kept.source == "prior" and _angle(kept.up, refined) < 1e-6, first_centre
 
 
 def test_a_refining_network_method_keeps_its_unrefined_answer() -> None:

@@ -69,6 +69,10 @@ class LineMethod(Method):
         return out
 
 
+#: the choices of :class:`HybridMethod`'s ``first_centre``
+FIRST_CENTRES = ("wide", "initial", "none")
+
+
 class HybridMethod(Method):
     """A prior method (the network) settled by the global line evidence (:func:`upright.classical.choose_with_prior`).
 
@@ -92,11 +96,14 @@ class HybridMethod(Method):
             tilted more than 60° shows a horizontal axis of its frame within 30° of its zenith. Such an axis lies
             nearly perpendicular to a prior that is right, and no network prior measured on the real sets was
             off by more than 57°, so an answer this far from the prior is taken for a horizontal axis.
-        initial_first: seek the line evidence first around the prior's unrefined ensemble answer (``extra
-            ["initial_up"]`` of a refining :class:`~upright.methods.network.NetworkMethod`), then around its
-            refined one. Refinement walks to the network's own (biased) fixed point and narrows the spread, so
-            the unrefined answer, with its wider σ, more often admits the true axis of a strong frame; the
-            refined answer is still the one kept when no line evidence qualifies.
+        first_centre: where a refining prior's line evidence is sought first, before its refined answer (it
+            needs the unrefined ensemble answer of a refining :class:`~upright.methods.network.NetworkMethod`,
+            ``extra["initial_up"]``, ``"initial_confidence"``, ``"initial_sigma_deg"``): ``"wide"`` — the refined
+            answer with the unrefined answer's wider σ and its confidence (the refiner is the more precise
+            network, and the wider radius still admits a true axis that the refined spread shuts out);
+            ``"initial"`` — the unrefined answer itself (the default before 2026-12-21, from when the refinement
+            ran on the prior's own, biased network); ``"none"`` — the refined answer only. The refined answer
+            is the one kept when no line evidence qualifies.
         calibration: confidence curves of the line answers (default: the prior's calibration).
         far_confidence: the most confidence a line answer gets when it lies more than ``far_sigmas`` σ (and
             more than 5°) from the prior it was sought around. Such an answer is a candidate the prior did not
@@ -121,7 +128,7 @@ class HybridMethod(Method):
         skyline: SkylineConfig | Mapping[str, Any] | None = None,
         zenith_rule_deg: float | None = 30.0,
         zenith_rule_max_turn_deg: float = 70.0,
-        initial_first: bool = True,
+        first_centre: str = "wide",
         calibration: Calibration | None = None,
         far_confidence: float | None = 0.5,
         far_sigmas: float = 2.0,
@@ -133,7 +140,9 @@ class HybridMethod(Method):
         self.weak_far_deg = float(weak_far_deg)
         self.far_confidence = far_confidence
         self.far_sigmas = float(far_sigmas)
-        self.initial_first = bool(initial_first)
+        if first_centre not in FIRST_CENTRES:
+            raise ValueError(f"first_centre={first_centre!r}: choose one of {FIRST_CENTRES}")
+        self.first_centre = first_centre
         self.zenith_rule_deg = zenith_rule_deg
         self.zenith_rule_max_turn_deg = float(zenith_rule_max_turn_deg)
         self.skyline = skyline if isinstance(skyline, SkylineConfig | None) else SkylineConfig(**dict(skyline))
@@ -167,17 +176,18 @@ class HybridMethod(Method):
         return alone
 
     def _centres(self, prior: Estimate) -> list[Estimate]:
-        """Where the line evidence is sought, in order: the prior's unrefined ensemble answer (when it has one
-        and ``initial_first``), then its final answer."""
+        """Where the line evidence is sought, in order: the first centre of ``first_centre`` (when the prior has
+        an unrefined answer), then the prior's final answer."""
         centres = [prior]
-        if self.initial_first and "initial_up" in prior.extra:
-            initial = Estimate.from_up(
-                np.asarray(prior.extra["initial_up"], dtype=np.float64),
+        if self.first_centre != "none" and "initial_up" in prior.extra:
+            up = prior.up if self.first_centre == "wide" else np.asarray(prior.extra["initial_up"], dtype=np.float64)
+            first = Estimate.from_up(
+                up,
                 confidence=float(prior.extra["initial_confidence"]),
                 sigma_deg=float(prior.extra["initial_sigma_deg"]),
                 source=prior.source,
             )
-            centres.insert(0, initial)
+            centres.insert(0, first)
         return centres
 
     def _settle(

@@ -16,7 +16,8 @@ prior:
   far_move_deg: 15.0       # a refined answer moved further than this (degrees; the refiner trains on ±15°) gets at most confidence 0.5; null = off
 vp: {}
 max_radius_deg: 45.0
-initial_first: true     # seek the lines around the unrefined ensemble answer first, then the refined one
+first_centre: wide      # seek the lines first around the refined answer with the unrefined answer's wider sigma (initial: around
+                        # the unrefined answer; none: the refined answer only), then around the refined answer
 zenith_rule_deg: 30.0   # an unsure prior yields to a sure line answer within 30° of the camera's zenith; null = off
 zenith_rule_max_turn_deg: 70.0  # ... but not to one this far from it (a horizontal axis of a camera tilted > 60°)
 skyline: null          # sky/ground boundary candidate (upright.classical.skyline.SkylineConfig fields, {} = its
