@@ -319,7 +319,7 @@ class NetworkMethod(Method):
                 extra["two_view_deg"] = float(spreads[b])
             if steps:
                 extra["refine_step_deg"] = [float(s[b]) for s in steps]
-                # the unrefined ensemble answer, for a hybrid that seeks line evidence around it first
+                # the unrefined ensemble answer: its σ widens a hybrid's first search (first_centre)
                 initial_score = -float(initial_spreads[b])
                 first = f"{TWO_VIEW_SOURCE}_initial" if self.two_view else INITIAL_SOURCE
                 first = first if first in self.calibration.curves else curve
