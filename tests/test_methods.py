@@ -124,6 +124,11 @@ def _tilted(index: int, kind: str, pitch: float, roll: float) -> torch.Tensor:
     return tilt(_scene(index, kind), pitch, roll)[0]
 
 
+def _tilted_uint8(index: int, kind: str, pitch: float, roll: float) -> np.ndarray:
+    """:func:`_tilted` as the uint8 H×W×3 RGB panorama a method reads."""
+    return (_tilted(index, kind, pitch, roll).permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+
+
 def _prior(gt: tuple[float, float], degrees: float, seed: int) -> tuple[float, float]:
     u = _offset(up_vector(*gt).double().numpy(), degrees, seed)
     return tuple(up_vector_to_angles(torch.as_tensor(u)).tolist())
@@ -269,7 +274,7 @@ class FixedPrior(Method):
 
 def test_an_unsure_prior_yields_to_a_sure_nearly_upright_line_answer() -> None:
     gt = (15.0, -10.0)
-    image = (_tilted(0, "indoor", *gt).permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    image = _tilted_uint8(0, "indoor", *gt)
     truth = up_vector(*gt).double().numpy()
     wrong = _offset(truth, 50.0, seed=4)  # beyond every radius: only the zenith rule can fix it
     (unsure,) = HybridMethod(FixedPrior(wrong, confidence=0.2, sigma=5.0)).estimate([image])
@@ -284,7 +289,7 @@ def test_the_zenith_rule_does_not_take_a_horizontal_axis_of_a_steeply_tilted_cam
     # Tilted 60°/60° (about 76° in all), a horizontal axis of the room lies 20° from the camera's zenith, where
     # the line method alone takes it for the vertical. A prior 8° off, unsure, must not yield to it.
     gt = (60.0, 60.0)
-    image = (_tilted(0, "indoor", *gt).permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    image = _tilted_uint8(0, "indoor", *gt)
     truth = up_vector(*gt).double().numpy()
     (alone,) = LineMethod().estimate([image])
     assert alone.answered and _angle(alone.up, truth) > 80.0 and alone.up[2] > math.cos(math.radians(30.0))
@@ -300,7 +305,7 @@ def test_the_hybrid_can_seek_the_lines_around_the_unrefined_answer_first() -> No
     # truth from it); the unrefined ensemble answer, 20° off with a wide σ, admits the true vertical. Without
     # lines the refined answer is the one kept.
     gt = (15.0, -10.0)
-    image = (_tilted(0, "indoor", *gt).permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    image = _tilted_uint8(0, "indoor", *gt)
     truth = up_vector(*gt).double().numpy()
     refined, initial = _offset(truth, 50.0, seed=4), _offset(truth, 20.0, seed=5)
     extra = {"initial_up": initial.tolist(), "initial_confidence": 0.3, "initial_sigma_deg": 10.0}
@@ -322,7 +327,7 @@ def test_the_hybrid_seeks_the_lines_first_around_the_refined_answer_with_the_unr
     # the true vertical out, 20° of the same answer with the unrefined σ (10°) admits it; around the unrefined
     # answer itself (40° off) nothing qualifies and the refined answer is kept.
     gt = (15.0, -10.0)
-    image = (_tilted(0, "indoor", *gt).permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    image = _tilted_uint8(0, "indoor", *gt)
     truth = up_vector(*gt).double().numpy()
     refined, initial = _offset(truth, 12.0, seed=4), _offset(truth, 40.0, seed=5)
     extra = {"initial_up": initial.tolist(), "initial_confidence": 0.6, "initial_sigma_deg": 10.0}
@@ -564,7 +569,7 @@ def test_readout_lut_reads_the_lut_of_a_network_with_both_heads() -> None:
 def _frame_scene_with_sure_lines() -> tuple[np.ndarray, np.ndarray, Calibration]:
     """(a tilted indoor scene as uint8, its true up, a calibration that rates every Manhattan answer 0.9)."""
     gt = (15.0, -10.0)
-    image = (_tilted(0, "indoor", *gt).permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    image = _tilted_uint8(0, "indoor", *gt)
     truth = up_vector(*gt).double().numpy()
     return image, truth, Calibration({"manhattan": Curve([0.0, 1.0], [0.9, 0.9], [1.0, 1.0])})
 

@@ -47,11 +47,6 @@ VARIANTS: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {
 }
 
 
-def hybrid_arguments() -> dict[str, Any]:
-    config = method_config("hybrid")
-    return {k: v for k, v in config.items() if k not in ("_target_", "prior", "vp")}
-
-
 def estimate_from_angles(record: dict[str, Any], calibration: Calibration, prior: dict[str, Any]) -> Estimate:
     """The prior of an older record: the refined angles, σ from the ``network`` curve at its score, the cap on
     a far refinement move (``far_move_deg`` of the shipped prior, ``prior``) where the record has
@@ -105,8 +100,9 @@ def main() -> None:
         return segments[key]
 
     hybrid_module.prepare_segments = cached_prepare
-    base = hybrid_arguments()
-    shipped_prior = method_config("hybrid")["prior"]
+    shipped = method_config("hybrid")  # the arguments of every variant but its own, and the shipped prior's
+    base = {k: v for k, v in shipped.items() if k not in ("_target_", "prior", "vp")}
+    shipped_prior = shipped["prior"]
     variants = [v.strip() for v in args.variants.split(",") if v.strip()]
     lines = []
     for path, fold in zip(args.records.split(","), args.folds.split(","), strict=True):
