@@ -11,6 +11,7 @@ import pytest
 import torch
 from torch import nn
 
+from upright.benchmarks.real import row_switches
 from upright.classical import VPConfig, estimate_up
 from upright.geometry import erp_directions, tilt, up_vector, up_vector_to_angles
 from upright.methods import (
@@ -102,6 +103,43 @@ def test_network_method_recovers_the_tilt_with_every_switch(ensemble: int, refin
     assert method.network.calls == (1 + refine)  # one forward per step: every copy in one batch
     if ensemble > 1:
         assert all(e.extra["spread_deg"] < 1.0 for e in estimates)
+
+
+class BatchCountingSpotNet(SpotNet):
+    """SpotNet that records the batch of every call: how many rotated copies each step ran."""
+
+    def __init__(self, img_height: int = 64) -> None:
+        super().__init__(img_height)
+        self.batches: list[int] = []
+
+    def forward(self, erp: torch.Tensor, cube: torch.Tensor) -> dict[str, torch.Tensor]:
+        self.batches.append(erp.shape[0])
+        return super().forward(erp, cube)
+
+
+def test_the_refinement_steps_before_the_last_can_run_fewer_copies() -> None:
+    upright = _zenith_dot(64)
+    image = (tilt(upright, -30.0, 25.0)[0].permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    truth = up_vector(-30.0, 25.0).double().numpy()
+    method = NetworkMethod(network=BatchCountingSpotNet(64), ensemble=8, refine_steps=3, early_ensemble=2)
+    method.network.batches.clear()  # (the constructor probed its outputs once)
+    (estimate,) = method.estimate([image])
+    # the first pass and the last step keep the 8 copies whose spread the curves read; the two early steps run 2
+    assert method.network.batches == [8, 2, 2, 8]
+    assert _angle(estimate.up, truth) < 1.0 and len(estimate.extra["refine_step_deg"]) == 3
+    assert "early_ensemble=2" in repr(method)
+    default = NetworkMethod(network=BatchCountingSpotNet(64), ensemble=4, refine_steps=2)
+    default.network.batches.clear()
+    default.estimate([image])
+    assert default.network.batches == [4, 4, 4]
+    with pytest.raises(ValueError, match="early_ensemble"):
+        NetworkMethod(network=SpotNet(64), refine_steps=2, early_ensemble=0)
+    # the benchmark's row spec names the same switches
+    assert row_switches("network:e8r2p4") == ("network", {"ensemble": 8, "refine_steps": 2, "early_ensemble": 4})
+    assert row_switches("hybrid:e1r0") == ("hybrid", {"ensemble": 1, "refine_steps": 0})
+    assert row_switches("default") == ("hybrid", {}) and row_switches("vp") == ("vp", {})
+    with pytest.raises(ValueError, match="e8r2p4"):
+        row_switches("network:p4e8")
 
 
 def test_robust_mean_ignores_an_outlier() -> None:

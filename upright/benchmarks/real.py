@@ -9,7 +9,8 @@ indoor/outdoor from the ``in/out`` column of ``SOURCES.md``) is tilted ``--seeds
 outdoor): coverage, acc@2 and acc@5 of the geodesic up-vector error over ALL samples (a declined sample is a miss),
 the median error, and seconds per panorama; per row, a reliability table (:func:`reliability`: for each confidence
 bin, how often its answers were within 2° and 5°), which checks the confidence curves on data they were not fitted
-on. Rows (``name:options``): ``network`` (``e`` ensemble copies, ``r`` refinement steps, e.g. ``network:e8r1``),
+on. Rows (``name:options``): ``network`` (``e`` ensemble copies, ``r`` refinement steps, e.g. ``network:e8r1``;
+``p`` copies in the refinement steps before the last, e.g. ``network:e8r2p4``),
 ``vp``, ``hybrid:e8r1``; ``default`` is the shipped default (``hybrid`` of ``upright/conf/method/hybrid.yaml``).
 
 ``--readout`` picks where a network row reads its up vector (``auto``: the up-field head when the network has
@@ -127,24 +128,27 @@ def default_arguments() -> argparse.Namespace:
     return parser.parse_args([])
 
 
-def build_row(spec: str, ckpt: str | None, readout: str | None = None, refiner: str | None = None) -> Any:
-    """The method of a row spec (``network:e8r1``, ``vp``, ``hybrid:e1r0``, ``default``); ``readout`` and
-    ``refiner``: where a network row's up vector is read and which network refines it
-    (:class:`~upright.methods.network.NetworkMethod`)."""
+def row_switches(spec: str) -> tuple[str, dict[str, int]]:
+    """The method name and network switches of a row spec: ``network:e8r2p4`` →
+    ``("network", {"ensemble": 8, "refine_steps": 2, "early_ensemble": 4})``; ``default`` → ``("hybrid", {})``."""
     name, _, options = spec.partition(":")
     if name == "default":
-        name, options = "hybrid", ""
+        return "hybrid", {}
+    match = re.fullmatch(r"(?:e(\d+))?(?:r(\d+))?(?:p(\d+))?", options)
+    if match is None:
+        raise ValueError(f"row {spec!r}: options are e<copies>r<steps>[p<copies>], e.g. network:e8r1, network:e8r2p4")
+    keys = ("ensemble", "refine_steps", "early_ensemble")
+    return name, {key: int(value) for key, value in zip(keys, match.groups(), strict=True) if value}
+
+
+def build_row(spec: str, ckpt: str | None, readout: str | None = None, refiner: str | None = None) -> Any:
+    """The method of a row spec (``network:e8r1``, ``vp``, ``hybrid:e1r0``, ``default``; :func:`row_switches`);
+    ``readout`` and ``refiner``: where a network row's up vector is read and which network refines it
+    (:class:`~upright.methods.network.NetworkMethod`)."""
+    name, switches = row_switches(spec)
     config = method_config(name)
     if name == "vp":
         return build_method(config)
-    switches: dict[str, Any] = {}
-    match = re.fullmatch(r"(?:e(\d+))?(?:r(\d+))?", options)
-    if match is None:
-        raise ValueError(f"row {spec!r}: options are e<copies>r<steps>, e.g. network:e8r1")
-    if match.group(1):
-        switches["ensemble"] = int(match.group(1))
-    if match.group(2):
-        switches["refine_steps"] = int(match.group(2))
     return build_method(config, checkpoint=ckpt, readout=readout, refiner=refiner, **switches)
 
 

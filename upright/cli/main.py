@@ -38,9 +38,10 @@ BENCHMARKS = {
     "calibrate": ("upright.benchmarks.calibrate", "fit confidence curves on the per-sample answers of runs"),
 }
 ROW_LEGEND = """\
-Rows of 'benchmark real' and 'benchmark compare' are METHOD[:eKrN]: e = rotation ensembling with K exact
-copies (e1 = off), r = N iterative refinement steps (r0 = off); 'network:e8r1' is the network with 8 copies
-and 1 refinement step (the shipped prior's switches), 'hybrid:e1r0' the hybrid over an unensembled,
+Rows of 'benchmark real' and 'benchmark compare' are METHOD[:eKrN[pM]]: e = rotation ensembling with K exact
+copies (e1 = off), r = N iterative refinement steps (r0 = off), p = M copies in the refinement steps before the
+last; 'network:e8r1' is the network with 8 copies and 1 refinement step (the shipped prior's switches),
+'network:e8r2p4' two steps, the first with 4 copies, 'hybrid:e1r0' the hybrid over an unensembled,
 unrefined network, 'vp' the line method, 'default' the shipped default (the hybrid of hybrid.yaml)."""
 
 _ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")

@@ -82,6 +82,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ensemble", type=int, default=None, help="rotation-ensemble copies (default 8; 1 = off)")
     parser.add_argument("--refine-steps", type=int, default=None, help="iterative refinement steps (default 1)")
     parser.add_argument(
+        "--early-ensemble",
+        type=int,
+        default=None,
+        help="rotation copies in the refinement steps before the last (default: --ensemble); the last step keeps "
+        "--ensemble copies, whose spread the confidence is read from",
+    )
+    parser.add_argument(
         "--readout",
         choices=READOUTS,
         default=None,
@@ -269,11 +276,15 @@ def run(args: argparse.Namespace) -> int:
         "checkpoint": args.ckpt,
         "ensemble": args.ensemble,
         "refine_steps": args.refine_steps,
+        "early_ensemble": args.early_ensemble,
         "readout": args.readout,
         "refiner": args.refiner,
     }
     if method == "vp" and any(v is not None for v in network_options.values()):
-        _error("--method vp is training-free: --ckpt, --ensemble, --refine-steps, --readout and --refiner do not apply")
+        _error(
+            "--method vp is training-free: --ckpt, --ensemble, --refine-steps, --early-ensemble, --readout and "
+            "--refiner do not apply"
+        )
         return EXIT_USAGE
     if args.batch_size < 1:
         _error(f"--batch-size must be at least 1, got {args.batch_size}")

@@ -135,6 +135,9 @@ class NetworkMethod(Method):
             ``forward(erp, cube)`` returns ``angles`` and/or ``lut``).
         ensemble: K copies for rotation ensembling (1 = off).
         refine_steps: iterative refinement steps (0 = off).
+        early_ensemble: copies in each refinement step before the last (``None``: ``ensemble``). Those steps only
+            move the panorama nearer upright for the last one, which keeps ``ensemble`` copies because the
+            confidence curves were fitted on its spread; fewer copies there make a second step cheaper.
         calibration: a calibration file (JSON, :mod:`upright.methods.calibration`); by default the one beside
             the weights, ``<stem>.calibration.json`` (:func:`upright.weights.calibration_beside`; what
             ``upright benchmark real --fit-calibration`` writes for the shipped model and ``upright
@@ -166,6 +169,7 @@ class NetworkMethod(Method):
         network: torch.nn.Module | None = None,
         ensemble: int = 1,
         refine_steps: int = 0,
+        early_ensemble: int | None = None,
         calibration: str | Path | Calibration | None = None,
         generate: bool = False,
         device: str | torch.device | None = "cpu",
@@ -178,8 +182,11 @@ class NetworkMethod(Method):
     ) -> None:
         from upright.weights import calibration_beside, shipped_refiner, shipped_weights
 
-        if ensemble < 1 or refine_steps < 0:
-            raise ValueError(f"ensemble must be >= 1 and refine_steps >= 0, got {ensemble}, {refine_steps}")
+        if ensemble < 1 or refine_steps < 0 or (early_ensemble is not None and early_ensemble < 1):
+            raise ValueError(
+                "ensemble and early_ensemble must be >= 1 and refine_steps >= 0, "
+                f"got {ensemble}, {early_ensemble}, {refine_steps}"
+            )
         self.source = "network module"
         shipped = network is None and checkpoint is None
         if network is None:
@@ -201,6 +208,7 @@ class NetworkMethod(Method):
         if self.img_height < 8:
             raise ValueError(f"{self.source}: the network has no usable img_height ({self.img_height})")
         self.ensemble, self.refine_steps = int(ensemble), int(refine_steps)
+        self.early_ensemble = self.ensemble if early_ensemble is None else int(early_ensemble)
         self.two_view = bool(two_view) and self.ensemble == 1
         self.generate, self.batch_size = generate, int(batch_size)
         self.far_move_deg = None if far_move_deg is None else float(far_move_deg)
@@ -250,17 +258,18 @@ class NetworkMethod(Method):
         angles = outputs["angles"] if self.readout == "angle" else angles_from_lut(outputs["lut"].float())
         return up_vector(angles[:, 0].float(), angles[:, 1].float()).double().cpu()
 
-    def ensemble_up(self, erp: Tensor) -> tuple[np.ndarray, np.ndarray]:
-        """(B×3 robust-mean up vectors, B spreads in degrees) of B×3×h×2h float inputs in [0, 1] (no refinement);
-        with ``ensemble=1`` and ``two_view``, the image's own answer and its disagreement with the second view
-        (degrees)."""
-        if self.ensemble == 1 and self.two_view:
+    def ensemble_up(self, erp: Tensor, copies: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(B×3 robust-mean up vectors, B spreads in degrees) of B×3×h×2h float inputs in [0, 1] (no refinement)
+        from ``copies`` rotated copies (``None``: ``ensemble``); with one copy and ``two_view``, the image's own
+        answer and its disagreement with the second view (degrees)."""
+        copies = self.ensemble if copies is None else copies
+        if copies == 1 and self.two_view:
             shift, mirrored, q = copy_rotations(4, erp.shape[-1])[TWO_VIEW_COPY]
             ups = self._up(torch.cat([erp, _apply_copy(erp, shift, mirrored)])).numpy().reshape(2, erp.shape[0], 3)
             own, other = ups[0], ups[1] @ q  # one forward for both views; Qᵀ·u of the copy, as row vectors
             cos = (own * other).sum(-1) / (np.linalg.norm(own, axis=-1) * np.linalg.norm(other, axis=-1))
             return own / np.linalg.norm(own, axis=-1, keepdims=True), np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
-        copies = copy_rotations(self.ensemble, erp.shape[-1])
+        copies = copy_rotations(copies, erp.shape[-1])
         stacked = torch.cat([_apply_copy(erp, shift, mirrored) for shift, mirrored, _ in copies])
         ups = self._up(stacked).numpy().reshape(len(copies), erp.shape[0], 3)  # K×B×3
         ups = np.einsum("kji,kbj->kbi", np.stack([q for _, _, q in copies]), ups)  # Qᵀ·u_k
@@ -294,8 +303,9 @@ class NetworkMethod(Method):
             if self.refine_steps:
                 fine = self._as_float(images, 4 * h, self.device)
                 refiner = self.refiner
-                for _ in range(self.refine_steps):
-                    residual, spreads = refiner.ensemble_up(refiner._corrected_inputs(fine, ups))
+                for step in range(self.refine_steps):
+                    copies = self.ensemble if step == self.refine_steps - 1 else self.early_ensemble
+                    residual, spreads = refiner.ensemble_up(refiner._corrected_inputs(fine, ups), copies)
                     rotations = rotation_matrix(*up_vector_to_angles(torch.as_tensor(ups)).unbind(-1)).numpy()
                     new = np.einsum("bij,bj->bi", rotations, residual)
                     steps.append(np.degrees(np.arccos(np.clip((new * ups).sum(-1), -1.0, 1.0))))
@@ -347,6 +357,6 @@ class NetworkMethod(Method):
     def __repr__(self) -> str:
         return (
             f"NetworkMethod({self.source!r}, img_height={self.img_height}, ensemble={self.ensemble}, "
-            f"refine_steps={self.refine_steps}, readout={self.readout!r}, "
+            f"refine_steps={self.refine_steps}, early_ensemble={self.early_ensemble}, readout={self.readout!r}, "
             f"refiner={'self' if self.refiner is self else self.refiner.source!r}, device={str(self.device)!r})"
         )
