@@ -7,6 +7,7 @@ prior:
   checkpoint: null
   ensemble: 8
   refine_steps: 1
+  early_ensemble: null     # copies in the refinement steps before the last (null = ensemble; sweeps/results/refine_two_steps/)
   calibration: null
   generate: false
   device: cpu

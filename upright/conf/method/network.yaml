@@ -4,6 +4,7 @@ _target_: upright.methods.NetworkMethod
 checkpoint: null
 ensemble: 8             # rotation ensembling: K exactly rotated copies (yaw shifts and mirrors); 1 = off
 refine_steps: 1         # iterative refinement: correct by the estimate, estimate the residual, compose; 0 = off
+early_ensemble: null    # copies in the refinement steps before the last (null = ensemble); the last keeps ensemble's
 calibration: null       # confidence curves (JSON); null = the shipped ones for the shipped model
 generate: false         # also the network's generated upright image (mode=lut; needs a LUT head)
 device: cpu
