@@ -28,7 +28,7 @@ def main(out: Path) -> None:
                 curves.curves[name] = curve
         curves.save(out / f"prior_lofo{k}.calibration.json")
         link = out / f"prior_lofo{k}.pt"
-        if not link.exists():
+        if not link.is_symlink():  # a link to a fold prior not yet trained dangles: keep it
             link.symlink_to(Path(f"../../lite0_eval/fold{k}.pt"))
         print(f"fold {k}: {len([r for r in records if r['fold'] != k])} answers -> {link}")
 
