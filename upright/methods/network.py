@@ -269,12 +269,12 @@ class NetworkMethod(Method):
             own, other = ups[0], ups[1] @ q  # one forward for both views; Qᵀ·u of the copy, as row vectors
             cos = (own * other).sum(-1) / (np.linalg.norm(own, axis=-1) * np.linalg.norm(other, axis=-1))
             return own / np.linalg.norm(own, axis=-1, keepdims=True), np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
-        copies = copy_rotations(copies, erp.shape[-1])
-        stacked = torch.cat([_apply_copy(erp, shift, mirrored) for shift, mirrored, _ in copies])
-        ups = self._up(stacked).numpy().reshape(len(copies), erp.shape[0], 3)  # K×B×3
-        ups = np.einsum("kji,kbj->kbi", np.stack([q for _, _, q in copies]), ups)  # Qᵀ·u_k
+        views = copy_rotations(copies, erp.shape[-1])
+        stacked = torch.cat([_apply_copy(erp, shift, mirrored) for shift, mirrored, _ in views])
+        ups = self._up(stacked).numpy().reshape(len(views), erp.shape[0], 3)  # K×B×3
+        ups = np.einsum("kji,kbj->kbi", np.stack([q for _, _, q in views]), ups)  # Qᵀ·u_k
         means, spreads = zip(*(robust_mean(ups[:, b]) for b in range(erp.shape[0])), strict=True)
-        return np.stack(means), np.asarray(spreads) if len(copies) > 1 else np.zeros(erp.shape[0])
+        return np.stack(means), np.asarray(spreads) if len(views) > 1 else np.zeros(erp.shape[0])
 
     @staticmethod
     def _as_float(images: Sequence[np.ndarray], height: int, device: torch.device) -> Tensor:

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Whole-run `upright predict` timing: one refinement step (the default), two, and two with the first at 4 copies,
 # alternately, two rounds, on 12 tilted 512x1024 JPEGs of real_panoramas_train (made here, outside the repository).
-# With REFINER=FILE also one step of that refiner (lever 6's 384x768 one).
-# Run alone, on quiet cores:   [REFINER=FILE] sweeps/results/refine_two_steps/timing.sh OUT.log
+# VARIANTS picks them (default "r1 r2 r2p4"; r2p2: the first step at 2 copies); with REFINER=FILE also one step of
+# that refiner (lever 6's 384x768 one). timing_p2.log is VARIANTS="r1 r2p2".
+# Run alone, on quiet cores:   [VARIANTS=...] [REFINER=FILE] sweeps/results/refine_two_steps/timing.sh OUT.log
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
 export PATH=$PWD/.venv/bin:$PATH
@@ -25,9 +26,10 @@ for f in files:
 PY
 echo "timing start $(date -u +%T) load $(cut -d' ' -f1-3 /proc/loadavg)" > "$LOG"
 for round in 1 2; do
-  for variant in r1 r2 r2p4 ${REFINER:+r1_refiner}; do
+  for variant in ${VARIANTS:-r1 r2 r2p4} ${REFINER:+r1_refiner}; do
     case $variant in
       r1) opts="";; r2) opts="--refine-steps 2";; r2p4) opts="--refine-steps 2 --early-ensemble 4";;
+      r2p2) opts="--refine-steps 2 --early-ensemble 2";;
       r1_refiner) opts="--refiner $REFINER";;
     esac
     rm -rf /tmp/speed_two_steps/out_$variant
