@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from upright.benchmarks.compare import compare, load_per_sample, paired_difference, run
+from upright.benchmarks.compare import compare, confidence_scores, load_per_sample, paired_difference, run
 
 
 def _reference_interval(errors_a, errors_b, clusters, threshold, resamples, level, seed):
@@ -85,7 +85,9 @@ def _write(path, rows):
 
 
 def _args(a, b, **kw):
-    return argparse.Namespace(a=str(a), b=str(b), resamples=200, level=0.95, seed=0, json=kw.get("json"))
+    return argparse.Namespace(
+        a=str(a), b=str(b), resamples=200, level=0.95, seed=0, json=kw.get("json"), gross_deg=12.0, confident=0.7
+    )
 
 
 def test_compare_pairs_two_files_and_two_rows_of_one(tmp_path) -> None:
@@ -149,3 +151,39 @@ def test_compare_pools_runs_pair_by_pair(tmp_path) -> None:
     assert groups["outdoor@±30"]["acc@2"]["delta"] == 1.0
     with pytest.raises(ValueError, match="pair by pair"):
         compare(a, str(tmp_path / "b0.jsonl"))
+
+
+def test_confidence_scores_match_a_loop() -> None:
+    rng = np.random.default_rng(5)
+    errors, confidences = rng.exponential(6.0, 40), rng.uniform(0.0, 1.0, 40)
+    gross, brier = confidence_scores(errors, confidences, gross_deg=12.0, confident=0.7)
+    assert gross == sum(1 for e, c in zip(errors, confidences, strict=True) if e > 12.0 and c >= 0.7) > 0
+    expected = sum((c - (1.0 if e <= 5.0 else 0.0)) ** 2 for e, c in zip(errors, confidences, strict=True)) / 40
+    assert brier == pytest.approx(expected)
+
+
+def test_compare_reads_replayed_answers_pools_the_ranges_and_counts_confident_gross_answers(tmp_path) -> None:
+    # a replay names its rows `variant`; p2 at ±60° turns gross and confident on side B
+    def replay(path, bad):
+        lines = []
+        for name, kind in (("p1", "indoor"), ("p2", "outdoor")):
+            for rng in (30, 60):
+                error, confidence = (20.0, 0.9) if (name, rng) == bad else (1.0, 0.8)
+                record = {"variant": "base", "fold": 0, "name": name, "kind": kind, "range": rng, "seed": 0}
+                lines.append(json.dumps(record | {"error_deg": error, "confidence": confidence}))
+        path.write_text("\n".join(lines) + "\n")
+
+    a, b = tmp_path / "a.jsonl", tmp_path / "b.jsonl"
+    replay(a, bad=None)
+    replay(b, bad=("p2", 60))
+    groups = run(_args(a, b))["groups"]
+    assert list(groups)[-3:] == ["all@pooled", "indoor@pooled", "outdoor@pooled"]
+    assert groups["all@pooled"]["acc@2"]["samples"] == 4 and groups["all@pooled"]["acc@2"]["delta"] == -0.25
+    assert groups["all@±60"]["confident_gross"] == {"a": 0, "b": 1}
+    assert groups["all@±30"]["confident_gross"] == {"a": 0, "b": 0}
+    assert groups["outdoor@pooled"]["brier"]["a"] == pytest.approx(0.04)  # (0.8 − 1)² on both
+    assert groups["outdoor@pooled"]["brier"]["b"] == pytest.approx((0.04 + 0.81) / 2)
+    assert load_per_sample(f"{a}:base")[0] == "a.jsonl:base"
+    (tmp_path / "neither.jsonl").write_text('{"name": "p1", "range": 30, "seed": 0, "error_deg": 1.0}\n')
+    with pytest.raises(ValueError, match="neither.jsonl:1: not a per-sample line"):
+        load_per_sample(str(tmp_path / "neither.jsonl"))

@@ -16,11 +16,17 @@ and estimated pitch/roll, ``error_deg`` (180 for a declined sample, which counts
 Comma-separated lists compare run by run (the k-th of A with the k-th of B, e.g. one training seed each) and
 pool the pairs; the bootstrap then draws panoramas with all their samples of every pair.
 
-For each tilt range and group (all / indoor / outdoor): acc@2 and acc@5 of each side over all samples, their
-difference B − A with a percentile-bootstrap interval (:func:`paired_difference`), how many samples only one side
-got within 5° (B's wins / losses), and each side's median error. The bootstrap resamples whole panoramas, not
-samples: the tilts of one panorama succeed or fail together, so resampling them one by one would give intervals
-too narrow.
+Records written by a replay of the hybrid (``sweeps/results/hybrid_levers/replay.py``) name their row ``variant``
+instead of ``row`` (``FILE:base``); both spellings are read.
+
+For each tilt range, for all ranges pooled (``pooled``) and for each group (all / indoor / outdoor): acc@2 and
+acc@5 of each side over all samples, their difference B − A with a percentile-bootstrap interval
+(:func:`paired_difference`), how many samples only one side got within 5° (B's wins / losses), each side's median
+error, its confident gross answers (more than ``--gross-deg`` off at confidence ≥ ``--confident``: answers a user
+would trust and should not) and the Brier score of its confidence read as the probability of an answer within 5°
+(a declined sample, or one without a confidence, counts as confidence 0). The bootstrap resamples whole panoramas,
+not samples: the tilts of one panorama succeed or fail together, so resampling them one by one would give
+intervals too narrow.
 """
 
 from __future__ import annotations
@@ -37,10 +43,37 @@ import numpy as np
 
 from upright.benchmarks.common import print_table, save_json
 
-__all__ = ["Difference", "add_arguments", "compare", "load_per_sample", "paired_difference", "read_per_sample", "run"]
+__all__ = [
+    "Difference",
+    "add_arguments",
+    "compare",
+    "confidence_scores",
+    "load_per_sample",
+    "paired_difference",
+    "read_per_sample",
+    "row_of",
+    "run",
+]
 
 #: the fields of a per-sample line that identify its sample (the same on both sides of a comparison)
 SAMPLE_KEY = ("name", "range", "seed")
+#: the error within which an answer counts as right for the Brier score of its confidence
+BRIER_DEG = 5.0
+
+
+def row_of(record: dict[str, Any]) -> str:
+    """The row a per-sample record belongs to: ``row`` (``upright benchmark real``) or ``variant`` (a replay)."""
+    return str(record["row"] if "row" in record else record["variant"])
+
+
+def confidence_scores(
+    errors: np.ndarray, confidences: np.ndarray, *, gross_deg: float = 12.0, confident: float = 0.7
+) -> tuple[int, float]:
+    """(confident gross answers, Brier score) of N answers: how many are more than ``gross_deg`` off at
+    confidence ≥ ``confident``, and the mean of (confidence − [error ≤ 5°])²."""
+    errors, confidences = np.asarray(errors, dtype=float), np.asarray(confidences, dtype=float)
+    gross = int(np.sum((errors > gross_deg) & (confidences >= confident)))
+    return gross, float(np.mean((confidences - (errors <= BRIER_DEG)) ** 2))
 
 
 @dataclass(frozen=True)
@@ -113,15 +146,16 @@ def paired_difference(
 
 
 def read_per_sample(path: str | Path) -> list[tuple[int, dict[str, Any]]]:
-    """(line number, record) of every line of a per-sample file (``upright benchmark real --per-sample``);
-    ValueError naming the file and line of one that is not a per-sample record (row, sample key, error)."""
+    """(line number, record) of every line of a per-sample file (``upright benchmark real --per-sample``, or a
+    replay's answers); ValueError naming the file and line of one that is not a per-sample record (row or variant,
+    sample key, error)."""
     records = []
     for number, line in enumerate(Path(path).read_text().splitlines(), 1):
         if not line.strip():
             continue
         try:
             record = json.loads(line)
-            tuple(record[k] for k in SAMPLE_KEY), float(record["error_deg"]), str(record["row"])
+            tuple(record[k] for k in SAMPLE_KEY), float(record["error_deg"]), row_of(record)
         except (json.JSONDecodeError, KeyError, TypeError, ValueError) as error:
             raise ValueError(f"{path}:{number}: not a per-sample line ({error!r})") from None
         records.append((number, record))
@@ -143,7 +177,7 @@ def load_per_sample(spec: str) -> tuple[str, dict[tuple, dict[str, Any]]]:
         raise FileNotFoundError(f"{path}: no such per-sample file (write one with upright benchmark real --per-sample)")
     by_row: dict[str, dict[tuple, dict[str, Any]]] = defaultdict(dict)
     for number, record in read_per_sample(path):
-        key, row_name = tuple(record[k] for k in SAMPLE_KEY), str(record["row"])
+        key, row_name = tuple(record[k] for k in SAMPLE_KEY), row_of(record)
         if key in by_row[row_name]:
             raise ValueError(f"{path}:{number}: row {row_name!r} holds sample {key} twice (two runs in one file?)")
         by_row[row_name][key] = record
@@ -169,6 +203,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--resamples", type=int, default=2000, help="bootstrap draws")
     parser.add_argument("--level", type=float, default=0.95, help="level of the intervals")
     parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap draws")
+    parser.add_argument("--gross-deg", type=float, default=12.0, help="an answer further off than this is gross")
+    parser.add_argument("--confident", type=float, default=0.7, help="a confidence from which a user trusts an answer")
     parser.add_argument("--json", default=None, help="also save the numbers here")
 
 
@@ -183,7 +219,15 @@ def run(args: argparse.Namespace) -> dict[str, Any] | int:
     """``upright benchmark compare``: :func:`compare` ``args.a`` with ``args.b``, print the table, save ``--json``;
     a bad file or unpaired samples print the problem and return 2."""
     try:
-        result = compare(args.a, args.b, resamples=args.resamples, level=args.level, seed=args.seed)
+        result = compare(
+            args.a,
+            args.b,
+            resamples=args.resamples,
+            level=args.level,
+            seed=args.seed,
+            gross_deg=args.gross_deg,
+            confident=args.confident,
+        )
     except (FileNotFoundError, ValueError) as error:
         print(f"upright benchmark compare: {error}", file=sys.stderr)
         return 2
@@ -191,9 +235,19 @@ def run(args: argparse.Namespace) -> dict[str, Any] | int:
     return result
 
 
-def compare(a_side: str, b_side: str, *, resamples: int = 2000, level: float = 0.95, seed: int = 0) -> dict[str, Any]:
+def compare(
+    a_side: str,
+    b_side: str,
+    *,
+    resamples: int = 2000,
+    level: float = 0.95,
+    seed: int = 0,
+    gross_deg: float = 12.0,
+    confident: float = 0.7,
+) -> dict[str, Any]:
     """The paired table of ``a_side`` against ``b_side`` (``FILE[:ROW]``, comma-separated for several runs),
-    printed; returns ``{"a", "b", "level", "groups": {"<group>@±K": {"acc@2": Difference fields, "acc@5": …}}}``."""
+    printed; returns ``{"a", "b", "level", "groups": {"<group>@±K" or "<group>@pooled": {"acc@2": Difference
+    fields, "acc@5": …, "median_deg", "confident_gross", "brier": {"a", "b"}}}}``."""
     specs_a, specs_b = _specs(a_side), _specs(b_side)
     if len(specs_a) != len(specs_b):
         raise ValueError(f"{len(specs_a)} runs on side A and {len(specs_b)} on side B: compare them pair by pair")
@@ -216,21 +270,29 @@ def compare(a_side: str, b_side: str, *, resamples: int = 2000, level: float = 0
         b.update({(*key, pair): record for key, record in samples_b.items()})
         names_a.append(name_a)
         names_b.append(name_b)
-        rows_a.add(next(iter(samples_a.values()))["row"])
-        rows_b.add(next(iter(samples_b.values()))["row"])
+        rows_a.add(row_of(next(iter(samples_a.values()))))
+        rows_b.add(row_of(next(iter(samples_b.values()))))
     for side, rows, names in (("A", rows_a, names_a), ("B", rows_b, names_b)):
         # `A.jsonl,B.jsonl:ROW` names ROW for B only; A would silently fall back to its default row.
         if len(rows) > 1:
             raise ValueError(f"side {side} mixes rows {sorted(rows)} ({', '.join(names)}): give every file its :ROW")
     name_a, name_b = ", ".join(names_a), ", ".join(names_b)
     keys = sorted(a, key=lambda k: (k[1], k[3], k[0], k[2]))
+    pooled = len({key[1] for key in keys}) > 1
     groups: dict[str, list[tuple]] = defaultdict(list)
     for key in keys:
         for group in ("all", a[key].get("kind", "unknown")):
             groups[f"{group}@±{key[1]}"].append(key)
+            if pooled:
+                groups[f"{group}@pooled"].append(key)
+
+    def order(label: str) -> tuple:
+        group, tilts = label.split("@")
+        return (tilts == "pooled", float(tilts[1:]) if tilts != "pooled" else 0.0, group != "all", group)
+
     result: dict[str, Any] = {"a": name_a, "b": name_b, "level": level, "groups": {}}
     table = []
-    for label in sorted(groups, key=lambda g: (float(g.split("±")[1]), g.split("@")[0] != "all", g)):
+    for label in sorted(groups, key=order):
         chosen = groups[label]
         errors_a = np.asarray([a[k]["error_deg"] for k in chosen], dtype=float)
         errors_b = np.asarray([b[k]["error_deg"] for k in chosen], dtype=float)
@@ -242,17 +304,31 @@ def compare(a_side: str, b_side: str, *, resamples: int = 2000, level: float = 0
         result["groups"][label] = {key: asdict(d) for key, d in differences.items()}
         medians = (float(np.median(errors_a)), float(np.median(errors_b)))
         result["groups"][label]["median_deg"] = {"a": medians[0], "b": medians[1]}
+        scores = [
+            confidence_scores(
+                errors,
+                np.asarray([side[k].get("confidence") or 0.0 for k in chosen], dtype=float),
+                gross_deg=gross_deg,
+                confident=confident,
+            )
+            for side, errors in ((a, errors_a), (b, errors_b))
+        ]
+        result["groups"][label]["confident_gross"] = {"a": scores[0][0], "b": scores[1][0]}
+        result["groups"][label]["brier"] = {"a": scores[0][1], "b": scores[1][1]}
         group, tilts = label.split("@")
         row = [tilts, group, len(chosen), differences["acc@2"].clusters]
         for d in differences.values():
             row += [f"{d.a:.3f}", f"{d.b:.3f}", f"{d.delta:+.3f} [{d.low:+.3f}, {d.high:+.3f}]"]
         row.append(f"{differences['acc@5'].wins} / {differences['acc@5'].losses}")
         row.append(f"{medians[0]:.2f}° / {medians[1]:.2f}°")
+        row.append(f"{scores[0][0]} / {scores[1][0]}")
+        row.append(f"{scores[0][1]:.3f} / {scores[1][1]:.3f}")
         table.append(row)
     percent = f"{100 * level:g} %"
     print_table(
         ["tilts", "group", "samples", "panoramas", "A acc@2", "B acc@2", f"B − A acc@2 [{percent}]", "A acc@5",
-         "B acc@5", f"B − A acc@5 [{percent}]", "B wins / losses @5", "median A / B"],
+         "B acc@5", f"B − A acc@5 [{percent}]", "B wins / losses @5", "median A / B",
+         f"> {gross_deg:g}° at conf ≥ {confident:g} A / B", "Brier A / B"],
         table,
         title=f"A = {name_a}, B = {name_b}: paired, bootstrap over panoramas",
     )  # fmt: skip
