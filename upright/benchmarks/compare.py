@@ -53,6 +53,7 @@ __all__ = [
     "read_per_sample",
     "row_of",
     "run",
+    "sample_groups",
 ]
 
 #: the fields of a per-sample line that identify its sample (the same on both sides of a comparison)
@@ -143,6 +144,26 @@ def paired_difference(
         samples=int(errors_a.size),
         clusters=int(count.size),
     )
+
+
+def sample_groups(records: dict[tuple, dict[str, Any]]) -> dict[str, list[tuple]]:
+    """The keys of ``records`` (``(name, range, seed, …)`` → record) by table group, in table order: per tilt range
+    ``all@±K``, ``indoor@±K``, ``outdoor@±K`` (from each record's ``kind``), then, when there are several ranges,
+    the same groups with the ranges pooled (``all@pooled``, …)."""
+    keys = sorted(records, key=lambda k: (k[1], *k[3:], k[0], k[2]))
+    pooled = len({key[1] for key in keys}) > 1
+    groups: dict[str, list[tuple]] = defaultdict(list)
+    for key in keys:
+        for group in ("all", records[key].get("kind", "unknown")):
+            groups[f"{group}@±{key[1]}"].append(key)
+            if pooled:
+                groups[f"{group}@pooled"].append(key)
+
+    def order(label: str) -> tuple:
+        group, tilts = label.split("@")
+        return (tilts == "pooled", float(tilts[1:]) if tilts != "pooled" else 0.0, group != "all", group)
+
+    return {label: groups[label] for label in sorted(groups, key=order)}
 
 
 def read_per_sample(path: str | Path) -> list[tuple[int, dict[str, Any]]]:
@@ -277,23 +298,10 @@ def compare(
         if len(rows) > 1:
             raise ValueError(f"side {side} mixes rows {sorted(rows)} ({', '.join(names)}): give every file its :ROW")
     name_a, name_b = ", ".join(names_a), ", ".join(names_b)
-    keys = sorted(a, key=lambda k: (k[1], k[3], k[0], k[2]))
-    pooled = len({key[1] for key in keys}) > 1
-    groups: dict[str, list[tuple]] = defaultdict(list)
-    for key in keys:
-        for group in ("all", a[key].get("kind", "unknown")):
-            groups[f"{group}@±{key[1]}"].append(key)
-            if pooled:
-                groups[f"{group}@pooled"].append(key)
-
-    def order(label: str) -> tuple:
-        group, tilts = label.split("@")
-        return (tilts == "pooled", float(tilts[1:]) if tilts != "pooled" else 0.0, group != "all", group)
-
+    groups = sample_groups(a)
     result: dict[str, Any] = {"a": name_a, "b": name_b, "level": level, "groups": {}}
     table = []
-    for label in sorted(groups, key=order):
-        chosen = groups[label]
+    for label, chosen in groups.items():
         errors_a = np.asarray([a[k]["error_deg"] for k in chosen], dtype=float)
         errors_b = np.asarray([b[k]["error_deg"] for k in chosen], dtype=float)
         clusters = np.asarray([k[0] for k in chosen])

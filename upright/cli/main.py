@@ -35,10 +35,11 @@ BENCHMARKS = {
     "real": ("upright.benchmarks.real", "every method and inference switch on real photos, over all samples"),
     "training": ("upright.benchmarks.training", "training step time: fp32, bf16, channels_last, torch.compile"),
     "compare": ("upright.benchmarks.compare", "two rows of per-sample answers, paired, with bootstrap intervals"),
+    "summary": ("upright.benchmarks.summary", "one row pooled over per-sample files (folds), with bootstrap intervals"),
     "calibrate": ("upright.benchmarks.calibrate", "fit confidence curves on the per-sample answers of runs"),
 }
 ROW_LEGEND = """\
-Rows of 'benchmark real' and 'benchmark compare' are METHOD[:eKrN[pM]]: e = rotation ensembling with K exact
+Rows of 'benchmark real', 'compare' and 'summary' are METHOD[:eKrN[pM]]: e = rotation ensembling with K exact
 copies (e1 = off), r = N iterative refinement steps (r0 = off), p = M copies in the refinement steps before the
 last; 'network:e8r1' is the network with 8 copies and 1 refinement step (the shipped prior's switches),
 'network:e8r2p4' two steps, the first with 4 copies, 'hybrid:e1r0' the hybrid over an unensembled,
@@ -124,7 +125,7 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
             _add_command(targets, name, module, summary, True)
         except ImportError:  # an optional dependency of one benchmark is missing: the others still run
             continue
-        if name in ("real", "compare"):
+        if name in ("real", "compare", "summary"):
             targets.choices[name].epilog = ROW_LEGEND
     _plain_help(parser)
     return parser
