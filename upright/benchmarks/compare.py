@@ -35,6 +35,7 @@ import argparse
 import json
 import sys
 from collections import defaultdict
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -46,6 +47,7 @@ from upright.benchmarks.common import print_table, save_json
 __all__ = [
     "Difference",
     "add_arguments",
+    "add_scoring_arguments",
     "compare",
     "confidence_scores",
     "load_per_sample",
@@ -53,7 +55,10 @@ __all__ = [
     "read_per_sample",
     "row_of",
     "run",
+    "run_and_save",
     "sample_groups",
+    "scoring_options",
+    "split_specs",
 ]
 
 #: the fields of a per-sample line that identify its sample (the same on both sides of a comparison)
@@ -221,6 +226,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "each with its :ROW",
     )
     parser.add_argument("b", help="the other side, compared as b − a (as many files as a, paired in order)")
+    add_scoring_arguments(parser)
+
+
+def add_scoring_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of the bootstrap and of the confidence scores, and ``--json`` (compare and summary share them)."""
     parser.add_argument("--resamples", type=int, default=2000, help="bootstrap draws")
     parser.add_argument("--level", type=float, default=0.95, help="level of the intervals")
     parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap draws")
@@ -229,7 +239,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", default=None, help="also save the numbers here")
 
 
-def _specs(side: str) -> list[str]:
+def scoring_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The keyword arguments of :func:`compare` / ``summarise`` that :func:`add_scoring_arguments` parsed."""
+    return {k: getattr(args, k) for k in ("resamples", "level", "seed", "gross_deg", "confident")}
+
+
+def split_specs(side: str) -> list[str]:
+    """``FILE[:ROW]`` specs of a comma-separated list; ValueError when it names none."""
     specs = [spec.strip() for spec in str(side).split(",") if spec.strip()]
     if not specs:
         raise ValueError("no per-sample file given")
@@ -239,20 +255,18 @@ def _specs(side: str) -> list[str]:
 def run(args: argparse.Namespace) -> dict[str, Any] | int:
     """``upright benchmark compare``: :func:`compare` ``args.a`` with ``args.b``, print the table, save ``--json``;
     a bad file or unpaired samples print the problem and return 2."""
+    return run_and_save("compare", lambda: compare(args.a, args.b, **scoring_options(args)), args.json)
+
+
+def run_and_save(command: str, make: Callable[[], dict[str, Any]], json_path: str | None) -> dict[str, Any] | int:
+    """``make()`` saved to ``json_path`` (when given) and returned; a bad file (FileNotFoundError, ValueError)
+    printed as ``upright benchmark COMMAND: problem`` on stderr and returned as exit status 2."""
     try:
-        result = compare(
-            args.a,
-            args.b,
-            resamples=args.resamples,
-            level=args.level,
-            seed=args.seed,
-            gross_deg=args.gross_deg,
-            confident=args.confident,
-        )
+        result = make()
     except (FileNotFoundError, ValueError) as error:
-        print(f"upright benchmark compare: {error}", file=sys.stderr)
+        print(f"upright benchmark {command}: {error}", file=sys.stderr)
         return 2
-    save_json(args.json, result)
+    save_json(json_path, result)
     return result
 
 
@@ -269,7 +283,7 @@ def compare(
     """The paired table of ``a_side`` against ``b_side`` (``FILE[:ROW]``, comma-separated for several runs),
     printed; returns ``{"a", "b", "level", "groups": {"<group>@±K" or "<group>@pooled": {"acc@2": Difference
     fields, "acc@5": …, "median_deg", "confident_gross", "brier": {"a", "b"}}}}``."""
-    specs_a, specs_b = _specs(a_side), _specs(b_side)
+    specs_a, specs_b = split_specs(a_side), split_specs(b_side)
     if len(specs_a) != len(specs_b):
         raise ValueError(f"{len(specs_a)} runs on side A and {len(specs_b)} on side B: compare them pair by pair")
     a: dict[tuple, dict[str, Any]] = {}

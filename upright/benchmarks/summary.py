@@ -19,13 +19,22 @@ as ``upright benchmark compare`` reports them for two sides.
 from __future__ import annotations
 
 import argparse
-import sys
 from typing import Any
 
 import numpy as np
 
-from upright.benchmarks.common import print_table, save_json
-from upright.benchmarks.compare import confidence_scores, load_per_sample, paired_difference, row_of, sample_groups
+from upright.benchmarks.common import print_table
+from upright.benchmarks.compare import (
+    add_scoring_arguments,
+    confidence_scores,
+    load_per_sample,
+    paired_difference,
+    row_of,
+    run_and_save,
+    sample_groups,
+    scoring_options,
+    split_specs,
+)
 
 __all__ = ["accuracy_interval", "add_arguments", "run", "summarise"]
 
@@ -55,31 +64,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="per-sample files (upright benchmark real --per-sample, or a replay's answers), comma-separated, "
         "each optionally FILE:ROW; all must hold the same row",
     )
-    parser.add_argument("--resamples", type=int, default=2000, help="bootstrap draws")
-    parser.add_argument("--level", type=float, default=0.95, help="level of the intervals")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap draws")
-    parser.add_argument("--gross-deg", type=float, default=12.0, help="an answer further off than this is gross")
-    parser.add_argument("--confident", type=float, default=0.7, help="a confidence from which a user trusts an answer")
-    parser.add_argument("--json", default=None, help="also save the numbers here")
+    add_scoring_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> dict[str, Any] | int:
     """``upright benchmark summary``: :func:`summarise` ``args.files``, print the table, save ``--json``; a bad
     file prints the problem and returns 2."""
-    try:
-        result = summarise(
-            args.files,
-            resamples=args.resamples,
-            level=args.level,
-            seed=args.seed,
-            gross_deg=args.gross_deg,
-            confident=args.confident,
-        )
-    except (FileNotFoundError, ValueError) as error:
-        print(f"upright benchmark summary: {error}", file=sys.stderr)
-        return 2
-    save_json(args.json, result)
-    return result
+    return run_and_save("summary", lambda: summarise(args.files, **scoring_options(args)), args.json)
 
 
 def summarise(
@@ -94,9 +85,7 @@ def summarise(
     """The pooled table of one row of ``files`` (``FILE[:ROW]``, comma-separated), printed; returns ``{"files",
     "row", "level", "groups": {"<group>@±K" or "<group>@pooled": {"samples", "panoramas", "acc@2": {"value",
     "low", "high"}, "acc@5": …, "median_deg", "confident_gross", "brier"}}}``."""
-    specs = [spec.strip() for spec in str(files).split(",") if spec.strip()]
-    if not specs:
-        raise ValueError("no per-sample file given")
+    specs = split_specs(files)
     records: dict[tuple, dict[str, Any]] = {}
     names, rows = [], set()
     for index, spec in enumerate(specs):
