@@ -51,6 +51,7 @@ __all__ = [
     "compare",
     "confidence_scores",
     "load_per_sample",
+    "load_runs",
     "paired_difference",
     "read_per_sample",
     "row_of",
@@ -219,6 +220,18 @@ def load_per_sample(spec: str) -> tuple[str, dict[tuple, dict[str, Any]]]:
     return f"{path.name}:{row}", by_row[row]
 
 
+def load_runs(specs: list[str], mixing: str) -> tuple[list[str], str, list[dict[tuple, dict[str, Any]]]]:
+    """The samples of each ``FILE[:ROW]`` spec (:func:`load_per_sample`), all of one row: (their names, the row,
+    the samples of each spec). ValueError (``"<mixing> rows […]"``) when they resolve to different rows:
+    ``a.jsonl,b.jsonl:ROW`` names ROW for b only, and a would silently fall back to its default row."""
+    loaded = [load_per_sample(spec) for spec in specs]
+    names = [name for name, _ in loaded]
+    rows = {row_of(next(iter(samples.values()))) for _, samples in loaded}
+    if len(rows) > 1:
+        raise ValueError(f"{mixing} rows {sorted(rows)} ({', '.join(names)}): give every file its :ROW")
+    return names, rows.pop(), [samples for _, samples in loaded]
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "a",
@@ -286,14 +299,11 @@ def compare(
     specs_a, specs_b = split_specs(a_side), split_specs(b_side)
     if len(specs_a) != len(specs_b):
         raise ValueError(f"{len(specs_a)} runs on side A and {len(specs_b)} on side B: compare them pair by pair")
+    names_a, _, runs_a = load_runs(specs_a, "side A mixes")
+    names_b, _, runs_b = load_runs(specs_b, "side B mixes")
     a: dict[tuple, dict[str, Any]] = {}
     b: dict[tuple, dict[str, Any]] = {}
-    names_a, names_b = [], []
-    rows_a: set[str] = set()
-    rows_b: set[str] = set()
-    for pair, (spec_a, spec_b) in enumerate(zip(specs_a, specs_b, strict=True)):
-        name_a, samples_a = load_per_sample(spec_a)
-        name_b, samples_b = load_per_sample(spec_b)
+    for pair, (name_a, samples_a, name_b, samples_b) in enumerate(zip(names_a, runs_a, names_b, runs_b, strict=True)):
         if set(samples_a) != set(samples_b):
             only_a, only_b = sorted(set(samples_a) - set(samples_b)), sorted(set(samples_b) - set(samples_a))
             raise ValueError(
@@ -303,14 +313,6 @@ def compare(
             )
         a.update({(*key, pair): record for key, record in samples_a.items()})
         b.update({(*key, pair): record for key, record in samples_b.items()})
-        names_a.append(name_a)
-        names_b.append(name_b)
-        rows_a.add(row_of(next(iter(samples_a.values()))))
-        rows_b.add(row_of(next(iter(samples_b.values()))))
-    for side, rows, names in (("A", rows_a, names_a), ("B", rows_b, names_b)):
-        # `A.jsonl,B.jsonl:ROW` names ROW for B only; A would silently fall back to its default row.
-        if len(rows) > 1:
-            raise ValueError(f"side {side} mixes rows {sorted(rows)} ({', '.join(names)}): give every file its :ROW")
     name_a, name_b = ", ".join(names_a), ", ".join(names_b)
     groups = sample_groups(a)
     result: dict[str, Any] = {"a": name_a, "b": name_b, "level": level, "groups": {}}

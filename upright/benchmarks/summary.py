@@ -27,9 +27,8 @@ from upright.benchmarks.common import print_table
 from upright.benchmarks.compare import (
     add_scoring_arguments,
     confidence_scores,
-    load_per_sample,
+    load_runs,
     paired_difference,
-    row_of,
     run_and_save,
     sample_groups,
     scoring_options,
@@ -85,17 +84,9 @@ def summarise(
     """The pooled table of one row of ``files`` (``FILE[:ROW]``, comma-separated), printed; returns ``{"files",
     "row", "level", "groups": {"<group>@±K" or "<group>@pooled": {"samples", "panoramas", "acc@2": {"value",
     "low", "high"}, "acc@5": …, "median_deg", "confident_gross", "brier"}}}``."""
-    specs = split_specs(files)
-    records: dict[tuple, dict[str, Any]] = {}
-    names, rows = [], set()
-    for index, spec in enumerate(specs):
-        name, samples = load_per_sample(spec)
-        names.append(name)
-        rows.add(row_of(next(iter(samples.values()))))
-        records.update({(*key, index): record for key, record in samples.items()})
-    if len(rows) > 1:  # `a.jsonl,b.jsonl:ROW` names ROW for b only; a would fall back to its default row
-        raise ValueError(f"the files mix rows {sorted(rows)} ({', '.join(names)}): give every file its :ROW")
-    result: dict[str, Any] = {"files": names, "row": rows.pop(), "level": level, "groups": {}}
+    names, row_name, runs = load_runs(split_specs(files), "the files mix")
+    records = {(*key, index): record for index, samples in enumerate(runs) for key, record in samples.items()}
+    result: dict[str, Any] = {"files": names, "row": row_name, "level": level, "groups": {}}
     table = []
     for label, chosen in sample_groups(records).items():
         errors = np.asarray([records[k]["error_deg"] for k in chosen], dtype=float)
